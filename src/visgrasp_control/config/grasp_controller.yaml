@@ -13,7 +13,7 @@ rigid_contact_grasp: true
 contact_stall_band: 0.0005  # [m]
 contact_min_goal_age: 1.5   # [s]
 
-# Law (paper defaults; extras off)
+# Law (paper values; of the extras only the windup/release margins are on, for the hand latency)
 gamma: 10000.0
 omega: 500.0
 adaptation_gain: 7.0e-6
@@ -26,7 +26,9 @@ w_initial: 0.08
 d_filter_tau: 0.0
 max_width_rate: 0.0
 dead_band: 0.0
-windup_margin: 0.0          # [m] deformable: command at most this far below the measured width; 0 = off
+windup_margin: 0.008        # [m] deformable: command at most this far below the measured width
+release_margin: 0.002       # [m] ... and above it (slow to let go: a drop is the worse error).
+                            # Both for the Franka Hand's ~1 s latency (the law overshot); 0 = off
 min_visible_points: 3
 converge_window: 15
 converge_sf_tolerance: 0.005

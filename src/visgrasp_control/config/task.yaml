@@ -19,10 +19,12 @@ names:
 # Workspace (world frame, z = table top). pick_pose / place_pose: object footprint on the table.
 pick_pose: {position: [0.5, 0.0, 0.0]}
 place_pose: {position: [0.5, 0.12, 0.0]}
-hand_orientation: [1.0, 0.0, 0.0, 0.0]   # hand z axis down, fingers along world y
+hand_orientation: [0.7071068, 0.7071068, 0.0, 0.0]   # hand z down, fingers along world x (x y z w)
+# (fingers along world y: pinched soft balls rolled ~25 deg about the finger axis at lift-off in
+# the sim, along x ~4-10 deg; the tracked shape then changes although the object is held)
 keep_start_orientation: false
 grasp_height: 0.035                       # grasp point above the table [m]
-grasp_heights: {bottle: 0.105, can: 0.08, lettuce: 0.02, mozzarella: 0.018, croissant: 0.0175,
+grasp_heights: {bottle: 0.105, can: 0.08, lettuce: 0.025, mozzarella: 0.0215, croissant: 0.0175,
                 paper_towel_roll: 0.055}  # the simulator catalogue's grasp heights
 tcp_offset: 0.105                         # used when robot_description lacks tcp_frame
 tcp_frame: panda_grasptarget
@@ -33,9 +35,10 @@ place_clearance: 0.004
 retreat_height: 0.06
 rate_hz: 50.0
 position_tolerance: 0.01
-grasp_dwell_max: 6.0                      # deformable: arm still while the fingers close
+grasp_dwell_max: 10.0                     # deformable: arm still while the fingers close
 dwell_settle: 0.6
 dwell_width_tolerance: 0.0008
+dwell_reference: 0.8                      # dwell ends once D >= 0.8 D_ref (squeezed before lifting)
 min_converge_lift: 0.005                  # CONVERGED counts after this much slow lift
 empty_grasp_width: 0.012                 # closed this far after the grasp: nothing held
 min_points: 3

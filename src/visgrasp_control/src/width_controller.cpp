@@ -44,6 +44,7 @@ const NumericField kFields[] = {
     {"max_width_rate", &LawParams::max_width_rate, nullptr},
     {"dead_band", &LawParams::dead_band, nullptr},
     {"windup_margin", &LawParams::windup_margin, nullptr},
+    {"release_margin", &LawParams::release_margin, nullptr},
     {"min_visible_points", nullptr, &LawParams::min_visible_points},
     {"converge_window", nullptr, &LawParams::converge_window},
     {"converge_sf_tolerance", &LawParams::converge_sf_tolerance, nullptr},
@@ -93,6 +94,7 @@ void validateParams(const LawParams& p) {
   requireNonNegative("dead_band", p.dead_band);
   if (p.dead_band >= p.w_max - p.w_min) reject("dead_band", p.dead_band, "must be < w_max - w_min");
   requireNonNegative("windup_margin", p.windup_margin);
+  requireNonNegative("release_margin", p.release_margin);
   if (p.min_visible_points < Procrustes::kMinPoints) {
     reject("min_visible_points", p.min_visible_points, "must be >= 3");
   }
@@ -247,11 +249,17 @@ ControlOutput WidthController::process(double stamp, const PointView& points) {
 
   if (params_.mode == GraspMode::kDeformable) {
     law_width_ = deformableWidth(params_, law_width_, d, sf);
-    // Anti-windup: while the fingers lag (hand busy, object resisting) the law must not run
-    // away below them; only active when the command is more than the margin below the fingers.
-    if (params_.windup_margin > 0.0 && std::isfinite(measured_width_)) {
-      law_width_ =
-          clampWidth(params_, std::max(law_width_, measured_width_ - params_.windup_margin));
+    // Anti-windup: while the fingers lag (hand latency, object resisting) the law must not run
+    // away from them: closing by more than windup_margin, opening (the risky direction, a drop)
+    // by more than release_margin. Inactive while the fingers are within the margins.
+    if (std::isfinite(measured_width_)) {
+      if (params_.windup_margin > 0.0) {
+        law_width_ = std::max(law_width_, measured_width_ - params_.windup_margin);
+      }
+      if (params_.release_margin > 0.0) {
+        law_width_ = std::min(law_width_, measured_width_ + params_.release_margin);
+      }
+      law_width_ = clampWidth(params_, law_width_);
     }
   } else {
     law_width_ = rigidWidth(params_, sf);

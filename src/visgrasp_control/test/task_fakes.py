@@ -46,8 +46,7 @@ class FakeWorld:
         self.bad_frames: set[int] = set()  # frames reported as FAULT too_few_points
         self.slip_after_z: float | None = None  # s_f drops once the hand is this high
         self.publish_states = True
-        self.dissimilarity = 12.0
-        self.dwell_stall = False
+        self.dissimilarity = 62.0  # >= 0.8 x the reference 75: the dwell ends on settling
         self.closed_width = 0.02
         # Controller state.
         self.controller_phase = PHASE_IDLE
@@ -174,7 +173,7 @@ class FakeWorld:
             dissimilarity=self.dissimilarity + 0.1 * math.sin(self.seq),
             reference_dissimilarity=75.0,
             scaling_factor=scaling,
-            commanded_width=self.width - (0.02 if self.dwell_stall else 0.0),
+            commanded_width=self.width,
             measured_width=self.width,
             status=status,
             fault=fault,

@@ -266,15 +266,21 @@ def test_calibration_refuses_implausible_d(tmp_path):
     assert store.get("lettuce") is None
 
 
-def test_dwell_waits_for_a_stalled_hand(tmp_path):
+@pytest.mark.parametrize("dissimilarity, reaches_reference", [(30.0, False), (62.0, True)])
+def test_dwell_lasts_until_d_nears_its_reference(tmp_path, dissimilarity, reaches_reference):
     world = FakeWorld()
-    world.converge_after = 1
-    world.dwell_stall = True  # measured width stuck above the command
-    task, _ = make_task(world, tmp_path, grasp_dwell_max=2.0)
+    world.converge_after = 70  # frames: the fake fingers close 1 mm per frame until then
+    world.dissimilarity = dissimilarity  # reference 75: 30 is fingers only touching
+    task, _ = make_task(world, tmp_path, grasp_dwell_max=4.0)
     assert task.run(Goal("lettuce")).success
     phases = dict(task._result.phases)
-    # The arm stayed still for the whole dwell (2 s) before the 5 mm slow lift (0.5 s).
-    assert phases["lift"] - phases["grasp"] == pytest.approx(2.5, abs=0.2)
+    # The arm stays still for the dwell, then lifts 5 mm slowly (0.5 s): below the reference
+    # for the whole dwell limit, else until the width has settled (closing takes < 2 s here).
+    dwell = phases["lift"] - phases["grasp"] - 0.5
+    if reaches_reference:
+        assert dwell < 3.0
+    else:
+        assert dwell == pytest.approx(4.0, abs=0.2)
 
 
 def test_stiffness_prior_used_for_uncalibrated(tmp_path):

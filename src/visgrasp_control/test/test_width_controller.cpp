@@ -62,6 +62,7 @@ TEST(Laws, PaperDefaults) {
   EXPECT_EQ(p.max_width_rate, 0.0);
   EXPECT_EQ(p.dead_band, 0.0);
   EXPECT_EQ(p.windup_margin, 0.0);
+  EXPECT_EQ(p.release_margin, 0.0);
   EXPECT_NO_THROW(vc::validateParams(p));
 }
 
@@ -219,6 +220,19 @@ TEST(Controller, WindupMarginLimitsCommandBelowMeasuredWidth) {
   EXPECT_NEAR(c.process(1.1, view(scaledSquare(1.0))).width, 0.076 - 7e-6 * 75, 1e-12);
 }
 
+TEST(Controller, ReleaseMarginLimitsCommandAboveMeasuredWidth) {
+  vc::LawParams p;  // deformable, D_ref = 75: a large D opens the law
+  p.release_margin = 0.002;
+  p.w_initial = 0.05;
+  vc::WidthController c(p);
+  c.process(0.0, view(scaledSquare(1.0)));
+  c.setMeasuredWidth(0.05);  // fingers lag behind an opening command
+  const std::vector<double> squashed = {0, 0, 1, 0, 1, 0.4, 0, 0.4};  // D >> D_ref
+  double width = 0.0;
+  for (int i = 1; i <= 10; ++i) width = c.process(0.1 * i, view(squashed)).width;
+  EXPECT_NEAR(width, 0.052, 1e-12);
+}
+
 TEST(Controller, WindupMarginKeepsPaperLawWhileFingersFollow) {
   vc::LawParams with_margin;
   with_margin.windup_margin = 0.002;
@@ -315,6 +329,7 @@ TEST(Params, InvalidValuesNameTheParameter) {
       {"dead_band", -0.001},
       {"dead_band", 0.07},
       {"windup_margin", -0.001},
+      {"release_margin", -0.001},
       {"min_visible_points", 2},
       {"converge_window", 1},
       {"converge_sf_tolerance", -1},

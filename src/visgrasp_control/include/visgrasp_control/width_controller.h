@@ -33,6 +33,7 @@ struct LawParams {
   double max_width_rate = 0.0;    // [m/s] width slew limit; 0 = off
   double dead_band = 0.0;         // [m] output changes only by more than this; 0 = off
   double windup_margin = 0.0;     // [m] deformable: never below measured width - margin; 0 = off
+  double release_margin = 0.0;    // [m] deformable: never above measured width + margin; 0 = off
   int min_visible_points = 3;     // frames with fewer visible points are rejected
   int converge_window = 15;       // [frames] window of the convergence test
   double converge_sf_tolerance = 0.005;  // max - min of s_f over the window
@@ -82,7 +83,7 @@ class WidthController {
 
   ControlOutput process(double stamp, const PointView& points);
 
-  // Latest measured finger width [m] for the windup_margin limit; NaN = unknown (no limit).
+  // Latest measured finger width [m] for the windup/release margins; NaN = unknown (no limit).
   void setMeasuredWidth(double width) { measured_width_ = width; }
 
   bool hasInitial() const { return procrustes_.hasInitial(); }

@@ -101,6 +101,7 @@ class TaskConfig:
     grasp_dwell_max: float = 6.0
     dwell_settle: float = 0.6  # [s] width steady this long
     dwell_width_tolerance: float = 0.0008  # [m]
+    dwell_reference: float = 0.8  # the dwell ends once D >= this x D_ref
     # CONVERGED only counts once the hand has risen this much in the grasp phase (held = s_f
     # steady while moving up).
     min_converge_lift: float = 0.005
@@ -166,6 +167,8 @@ class TaskConfig:
             raise ConfigError("baseline force and close_speed must be positive, epsilon >= 0")
         if self.min_points < 3:
             raise ConfigError("min_points must be at least 3 (Procrustes needs 3 points)")
+        if not 0 < self.dwell_reference <= 1:
+            raise ConfigError(f"dwell_reference must be in (0, 1], got {self.dwell_reference}")
         if self.converged_frames < 1 or self.slip.frames < 1:
             raise ConfigError("converged_frames and slip.frames must be at least 1")
         if not (0 < self.slip.drop < 1):

@@ -561,8 +561,9 @@ class PickAndPlaceTask:
         self._move(place.translated(dz=config.retreat_height), config.speeds.retreat)
 
     def _width_settled(self, monitor: GraspMonitor) -> Monitor:
-        """Monitor that ends once the fingers have closed from open and stopped, with the law's
-        command caught up (not a hand stalled between commands) or D at its reference."""
+        """Monitor that ends once the fingers have closed from open and stopped with D near its
+        reference (the object squeezed before the lift; a hand resting between slow commands or
+        fingers only touching the object do not end it)."""
         config = self.config
         history: list[tuple[float, float]] = []
 
@@ -577,9 +578,7 @@ class PickAndPlaceTask:
             if config.gripper.open_width - width < 2 * config.dwell_width_tolerance:
                 return None  # not closing yet
             reference = state.reference_dissimilarity
-            at_reference = reference > 0 and state.dissimilarity >= 0.8 * reference
-            caught_up = abs(state.commanded_width - width) <= 4 * config.dwell_width_tolerance
-            if not (at_reference or caught_up):
+            if not (reference > 0 and state.dissimilarity >= config.dwell_reference * reference):
                 return None
             recent = [w for t, w in history if t >= now - config.dwell_settle]
             if history[0][0] > now - config.dwell_settle or len(recent) < 2:

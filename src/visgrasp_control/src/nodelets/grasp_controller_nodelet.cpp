@@ -79,6 +79,7 @@ LawParams lawFromConfig(const Config& c, GraspMode mode) {
   p.max_width_rate = c.max_width_rate;
   p.dead_band = c.dead_band;
   p.windup_margin = c.windup_margin;
+  p.release_margin = c.release_margin;
   p.min_visible_points = c.min_visible_points;
   p.converge_window = c.converge_window;
   p.converge_sf_tolerance = c.converge_sf_tolerance;

@@ -50,7 +50,7 @@ def make_texture(spec: dict, size: int = 128) -> np.ndarray:
         veins = np.abs(np.sin(2 * np.pi * (3 * xx + 0.4 * np.sin(2 * np.pi * 2 * yy))))
         amount = 0.7 * (veins < 0.18) + _blobs(rng, size, 18, (3, 9)) * 0.8
     elif pattern == "speckle":
-        amount = _blobs(rng, size, 40, (1.5, 4)) * 0.9
+        amount = _blobs(rng, size, 110, (1.5, 4.5)) * 0.9  # dense enough for LK on every patch
     elif pattern == "stripes":
         bands = np.sin(2 * np.pi * (5 * xx + 0.6 * np.sin(2 * np.pi * yy)))
         amount = 0.8 * (bands > 0.4) + 0.6 * _blobs(rng, size, 25, (1, 3))

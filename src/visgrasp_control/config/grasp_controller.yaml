@@ -26,7 +26,7 @@ w_initial: 0.08
 d_filter_tau: 0.0
 max_width_rate: 0.0
 dead_band: 0.0
-windup_margin: 0.008        # [m] deformable: command at most this far below the measured width
+windup_margin: 0.006        # [m] deformable: command at most this far below the measured width
 release_margin: 0.002       # [m] ... and above it (slow to let go: a drop is the worse error).
                             # Both for the Franka Hand's ~1 s latency (the law overshot); 0 = off
 min_visible_points: 3

@@ -35,7 +35,7 @@ place_clearance: 0.004
 retreat_height: 0.06
 rate_hz: 50.0
 position_tolerance: 0.01
-grasp_dwell_max: 10.0                     # deformable: arm still while the fingers close
+grasp_dwell_max: 14.0                     # deformable: arm still while the fingers close
 dwell_settle: 0.6
 dwell_width_tolerance: 0.0008
 dwell_reference: 0.8                      # dwell ends once D >= 0.8 D_ref (squeezed before lifting)

@@ -18,8 +18,9 @@ robot:
   max_angular_speed: 1.5                  # [rad/s]
   workspace: [[0.2, -0.4, 0.0], [0.8, 0.4, 0.8]]   # panda_hand target box (min, max) [m]
 fingers:
-  stiffness: 300.0                        # [N/m] per finger spring (graded squeeze)
-  damping: 8.0                            # [Ns/m]
+  stiffness: 2000.0                       # [N/m] per finger spring: near position control, like the
+                                          # real hand (300 held soft objects ~8 mm short of the command)
+  damping: 16.0                           # [Ns/m]
   max_force: 70.0                         # [N] per finger (Franka Hand continuous force)
   grasp_stiffness: 5000.0                 # [N/m] grasp mode: saturates at the grasp force
   friction: 1.0

@@ -31,11 +31,11 @@ def squeeze_and_lift(world, name, width, rise=0.1):
 
 
 def test_bottle_lifts_only_when_squeezed_past_threshold(world):
-    start, loose = squeeze_and_lift(world, "bottle", 0.045)
+    start, loose = squeeze_and_lift(world, "bottle", 0.0605)  # 6 cm bottle: touched, not squeezed
     assert not loose.lifted and loose.height_above_table < 0.005
     # Left behind: the wrist camera rises, the bottle shrinks in the image.
     assert scaling_factor(start.pixels, loose.pixels) < 0.8
-    start, tight = squeeze_and_lift(world, "bottle", 0.03)
+    start, tight = squeeze_and_lift(world, "bottle", 0.05)  # ~10 N per finger
     assert tight.lifted and tight.height_above_table > 0.08
     assert tight.in_contact and tight.slip < 0.02
     assert scaling_factor(start.pixels, tight.pixels) == pytest.approx(1.0, abs=0.05)

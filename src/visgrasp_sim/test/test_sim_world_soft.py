@@ -79,7 +79,7 @@ def test_soft_same_seed_same_trajectory():
     assert not np.allclose(a, c)
 
 
-@pytest.mark.parametrize("name,target", [(BALL, 0.04), ("lettuce", 0.052)])
+@pytest.mark.parametrize("name,target", [(BALL, 0.034), ("lettuce", 0.046)])
 def test_franka_move_into_soft_object_ends_when_fingers_rest(world, name, target):
     # The finger springs settle short of the target on the object; the franka model reports the
     # move reached once they rest instead of stalling for the 5 s timeout (see gripper.py).
@@ -88,7 +88,7 @@ def test_franka_move_into_soft_object_ends_when_fingers_rest(world, name, target
 
     world.reset(name, initial_width=0.074, timing_model="franka")
     hand, quat = world.hand_pose()
-    hand[2] = world.table_top + 0.02 + FINGER_TIP_OFFSET  # pads at the task's lettuce height
+    hand[2] = world.table_top + 0.025 + FINGER_TIP_OFFSET  # pads at the task's lettuce height
     world.set_hand_target(hand, quat)
     world.step_for(0.5)
     t0 = world.time

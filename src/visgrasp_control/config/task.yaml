@@ -52,6 +52,6 @@ speeds: {approach: 0.15, descend: 0.06, grasp_lift: 0.005, lift: 0.04, transport
 timeouts: {service: 5.0, stiffness: 30.0, gripper: 8.0, perception_start: 30.0, first_state: 3.0,
            state_stale: 1.5, tracks_lost: 0.5, converge: 6.0, settle: 4.0, total: 180.0}
 gripper: {open_width: 0.08, open_speed: 0.1, min_width: 0.0, max_width: 0.08}
-slip: {drop: 0.06, frames: 4}
+slip: {drop: 0.12, frames: 4}              # s_f fall = slip; a held soft ball sags ~7 %, a 1.5 cm slip ~13 %
 calibration: {store_path: ~/.ros/visgrasp/calibration.json, window: 15, max_d_min: 500.0,
               max_relative_spread: 0.25, timeout: 6.0}

@@ -75,6 +75,15 @@ def test_slow_lift_during_grasp(tmp_path):
     assert world.controller_calls[1][1] == MODE_RIGID
 
 
+def test_converged_with_open_fingers_is_no_grasp(tmp_path):
+    world = FakeWorld()
+    world.converge_after = 1  # s_f steady from the start (the arm hesitating), fingers stay open
+    task, _ = make_task(world, tmp_path)
+    result = task.run(Goal("bottle", mode_override=MODE_RIGID))
+    assert result.reason.startswith("grasp_timeout"), result.reason
+    assert "lift" not in dict(task._result.phases)
+
+
 def test_mode_from_stiffness_rigid(tmp_path):
     world = FakeWorld()
     world.stiffness = StiffnessEstimate(True, "", 2.5, "rigid")

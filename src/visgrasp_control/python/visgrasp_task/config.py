@@ -47,7 +47,7 @@ class GripperLimits:
 
 @dataclass
 class SlipDetection:
-    drop: float = 0.06  # fall of the scaling factor below its converged value
+    drop: float = 0.12  # fall of the scaling factor below its converged value
     frames: int = 4  # consecutive frames beyond the drop
 
 

@@ -100,6 +100,37 @@ def spread(points: np.ndarray) -> float:
     return float(np.sqrt(2.0 * len(points) * np.sum(centred**2)))
 
 
+class FingerWatch:
+    """Measured finger widths over time: closed from open, at rest, at the commanded width."""
+
+    def __init__(self, config: TaskConfig):
+        self.config = config
+        self.history: list[tuple[float, float]] = []
+
+    def update(self, now: float, state: GraspSnapshot) -> bool:
+        """Records the state's width; True once the fingers have closed from open."""
+        width = state.measured_width
+        if not math.isfinite(width):
+            return False
+        self.history.append((now, width))
+        return self.config.gripper.open_width - width >= 2 * self.config.dwell_width_tolerance
+
+    def still(self) -> bool:
+        """The width varied by at most dwell_width_tolerance over the last dwell_settle."""
+        if not self.history:
+            return False
+        now, settle = self.history[-1][0], self.config.dwell_settle
+        recent = [w for t, w in self.history if t >= now - settle]
+        if self.history[0][0] > now - settle or len(recent) < 2:
+            return False
+        return max(recent) - min(recent) <= self.config.dwell_width_tolerance
+
+    def reached(self, state: GraspSnapshot) -> bool:
+        """The fingers are at the commanded width."""
+        error = abs(state.commanded_width - state.measured_width)
+        return math.isfinite(error) and error <= 4 * self.config.dwell_width_tolerance
+
+
 class ScalingWatch:
     """Task-side scaling factor of the tracked points against a reference set (slip watch).
 
@@ -504,16 +535,22 @@ class PickAndPlaceTask:
         top = pick.translated(dz=config.grasp_lift_max)
         grasp_start_z = (io.hand_pose() or self._last_command).position[2]
 
+        fingers = FingerWatch(config)
+
         def converged_while_lifting(state):
             done = monitor.until_converged(state)
+            closed = state is not None and fingers.update(io.now(), state)
             pose = io.hand_pose() or self._last_command
-            if pose.position[2] - grasp_start_z < config.min_converge_lift:
+            lifted = pose.position[2] - grasp_start_z >= config.min_converge_lift
+            # A steady s_f while the fingers are still open or travelling is no grasp (the arm
+            # hesitating is enough for it): the fingers must be closed and at rest.
+            if not (lifted and closed and (fingers.reached(state) or fingers.still())):
                 monitor.converged_count = 0
                 return None
             return done
 
         if self._move(top, config.speeds.grasp_lift, converged_while_lifting) != MONITOR_DONE:
-            if self._hold_for(config.timeouts.converge, monitor.until_converged) != MONITOR_DONE:
+            if self._hold_for(config.timeouts.converge, converged_while_lifting) != MONITOR_DONE:
                 raise TaskFailure(R_NOT_CONVERGED, "the grasp law did not converge")
         self._record_width()
         self._check_not_empty()
@@ -565,27 +602,15 @@ class PickAndPlaceTask:
         reference (the object squeezed before the lift; a hand resting between slow commands or
         fingers only touching the object do not end it)."""
         config = self.config
-        history: list[tuple[float, float]] = []
+        fingers = FingerWatch(config)
 
         def settled(state: GraspSnapshot | None) -> str | None:
-            if not monitor.check_health(state):
+            if not monitor.check_health(state) or not fingers.update(self.io.now(), state):
                 return None
-            width = state.measured_width
-            if not math.isfinite(width):
-                return None
-            now = self.io.now()
-            history.append((now, width))
-            if config.gripper.open_width - width < 2 * config.dwell_width_tolerance:
-                return None  # not closing yet
             reference = state.reference_dissimilarity
             if not (reference > 0 and state.dissimilarity >= config.dwell_reference * reference):
                 return None
-            recent = [w for t, w in history if t >= now - config.dwell_settle]
-            if history[0][0] > now - config.dwell_settle or len(recent) < 2:
-                return None
-            if max(recent) - min(recent) <= config.dwell_width_tolerance:
-                return MONITOR_DONE
-            return None
+            return MONITOR_DONE if fingers.still() else None
 
         return settled
 

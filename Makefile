@@ -23,7 +23,7 @@ CATKIN_ARGS := --source $(ROOT) --build $(ROOT)/$(BUILD_DIR) -DCATKIN_DEVEL_PREF
   -DPYTHON_EXECUTABLE=$(VENV)/bin/python3 -DPython3_EXECUTABLE=$(VENV)/bin/python3 \
   -DCMAKE_BUILD_TYPE=Release -DCMAKE_EXPORT_COMPILE_COMMANDS=ON -DCATKIN_WHITELIST_PACKAGES=""
 
-.PHONY: setup build test demo bench bench-grasp lint format clean
+.PHONY: setup build test test-soft demo bench bench-grasp lint format clean
 setup:
 	@tools/setup.sh
 
@@ -34,6 +34,11 @@ build: setup
 
 test: build
 	@tools/run_tests.sh $(BUILD_DIR) $(DEVEL_DIR)
+
+# Soft-object pick-and-place end to end: not reliable yet (about 2 of 3 runs pass, see README).
+test-soft: build
+	@tools/run_e2e.sh $(BUILD_DIR) $(DEVEL_DIR) tests/e2e_soft
+	@catkin_test_results $(BUILD_DIR)/test_results/e2e_soft
 
 demo: build
 	@tools/demo.sh $(DEVEL_DIR)

@@ -75,8 +75,9 @@ def test_robot_local_and_remote_perception():
 @pytest.mark.parametrize(
     "test_file",
     sorted(
-        os.path.join("e2e", f)
-        for f in os.listdir(os.path.join(ROOT, "tests", "e2e"))
+        os.path.join(folder, f)
+        for folder in ("e2e", "e2e_soft")
+        for f in os.listdir(os.path.join(ROOT, "tests", folder))
         if f.endswith(".test")
     ),
 )

@@ -35,7 +35,7 @@ build: setup
 test: build
 	@tools/run_tests.sh $(BUILD_DIR) $(DEVEL_DIR)
 
-# Soft-object pick-and-place end to end: not reliable yet (about 2 of 3 runs pass, see README).
+# Soft-object pick-and-place end to end: not reliable yet (11 of the last 14 trials passed, see README).
 test-soft: build
 	@tools/run_e2e.sh $(BUILD_DIR) $(DEVEL_DIR) tests/e2e_soft
 	@catkin_test_results $(BUILD_DIR)/test_results/e2e_soft

@@ -28,6 +28,13 @@ vc::PointView view(const std::vector<double>& coords, int dim = 2) {
   return v;
 }
 
+// Width after frames 1..n, 0.1 s apart, all showing `points`.
+double widthAfterFrames(vc::WidthController* c, const std::vector<double>& points, int n) {
+  double width = c->width();
+  for (int i = 1; i <= n; ++i) width = c->process(0.1 * i, view(points)).width;
+  return width;
+}
+
 void expectRejected(const vc::LawParams& p, const std::string& key) {
   try {
     vc::validateParams(p);
@@ -213,10 +220,9 @@ TEST(Controller, WindupMarginLimitsCommandBelowMeasuredWidth) {
   vc::WidthController c(p);
   c.process(0.0, view(scaledSquare(1.0)));
   c.setMeasuredWidth(0.078);  // fingers stuck at 0.078 m
-  double width = 0.0;
-  for (int i = 1; i <= 10; ++i) width = c.process(0.1 * i, view(scaledSquare(1.0))).width;
-  EXPECT_NEAR(width, 0.076, 1e-12);  // the paper's law alone would be at 0.08 - 10 * 5.25e-4
-  c.setMeasuredWidth(kNan);          // unknown measurement: no limit
+  // The paper's law alone would be at 0.08 - 10 * 5.25e-4.
+  EXPECT_NEAR(widthAfterFrames(&c, scaledSquare(1.0), 10), 0.076, 1e-12);
+  c.setMeasuredWidth(kNan);  // unknown measurement: no limit
   EXPECT_NEAR(c.process(1.1, view(scaledSquare(1.0))).width, 0.076 - 7e-6 * 75, 1e-12);
 }
 
@@ -228,9 +234,7 @@ TEST(Controller, ReleaseMarginLimitsCommandAboveMeasuredWidth) {
   c.process(0.0, view(scaledSquare(1.0)));
   c.setMeasuredWidth(0.05);  // fingers lag behind an opening command
   const std::vector<double> squashed = {0, 0, 1, 0, 1, 0.4, 0, 0.4};  // D >> D_ref
-  double width = 0.0;
-  for (int i = 1; i <= 10; ++i) width = c.process(0.1 * i, view(squashed)).width;
-  EXPECT_NEAR(width, 0.052, 1e-12);
+  EXPECT_NEAR(widthAfterFrames(&c, squashed, 10), 0.052, 1e-12);
 }
 
 TEST(Controller, WindupMarginKeepsPaperLawWhileFingersFollow) {

@@ -191,24 +191,26 @@ def test_bad_config_rejected():
         gl.GripperServer(gl.GripperConfig(max_width=math.nan), gl.KinematicFingers())
 
 
-def test_franka_move_against_deformable_object_ends_when_fingers_rest():
-    # A soft object the fingers rest against: the real hand compresses it to the target, the
-    # model ends the move as reached once the fingers rest (no stall timeout).
+def franka_move_into_object(deformable):
+    """A franka-timed move to 0.02 m against a 0.05 m object: (end time, event, fingers)."""
     cfg = gl.GripperConfig(timing_model="franka", command_latency=0.2, stall_timeout=2.0)
-    fingers = gl.KinematicFingers(cfg.max_width, object_width=0.05, object_deformable=True)
+    fingers = gl.KinematicFingers(cfg.max_width, object_width=0.05, object_deformable=deformable)
     server = gl.GripperServer(cfg, fingers)
     server.submit("a", "move", gl.MoveGoal(0.02, 0.1), 0.0)
     t, ev = terminal(run(server, fingers, 0.0, 4.0), "a")
+    return t, ev, fingers
+
+
+def test_franka_move_against_deformable_object_ends_when_fingers_rest():
+    # A soft object the fingers rest against: the real hand compresses it to the target, the
+    # model ends the move as reached once the fingers rest (no stall timeout).
+    t, ev, fingers = franka_move_into_object(deformable=True)
     assert ev.status == gl.SUCCEEDED and ev.success and ev.error == ""
     assert fingers.width() == pytest.approx(0.05)
     assert 0.5 <= t < 1.0  # 0.2 s latency + 0.3 s closing + resting, far below the 2 s stall
 
 
 def test_franka_move_against_rigid_object_still_stalls():
-    cfg = gl.GripperConfig(timing_model="franka", command_latency=0.2, stall_timeout=2.0)
-    fingers = gl.KinematicFingers(cfg.max_width, object_width=0.05, object_deformable=False)
-    server = gl.GripperServer(cfg, fingers)
-    server.submit("a", "move", gl.MoveGoal(0.02, 0.1), 0.0)
-    t, ev = terminal(run(server, fingers, 0.0, 4.0), "a")
+    t, ev, _ = franka_move_into_object(deformable=False)
     assert not ev.success and "stalled" in ev.error
     assert 2.2 <= t < 2.4

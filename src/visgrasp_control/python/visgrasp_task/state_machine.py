@@ -6,6 +6,7 @@ backed by topics, services and actions; the tests provide fakes).
 
 from __future__ import annotations
 
+import collections
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -105,23 +106,27 @@ class FingerWatch:
 
     def __init__(self, config: TaskConfig):
         self.config = config
-        self.history: list[tuple[float, float]] = []
+        # (time, width) over the last dwell_settle, plus the newest sample before that window.
+        self.history: collections.deque[tuple[float, float]] = collections.deque()
 
     def update(self, now: float, state: GraspSnapshot) -> bool:
         """Records the state's width; True once the fingers have closed from open."""
         width = state.measured_width
         if not math.isfinite(width):
             return False
-        self.history.append((now, width))
+        history, start = self.history, now - self.config.dwell_settle
+        history.append((now, width))
+        while len(history) > 1 and history[1][0] < start:
+            history.popleft()
         return self.config.gripper.open_width - width >= 2 * self.config.dwell_width_tolerance
 
     def still(self) -> bool:
         """The width varied by at most dwell_width_tolerance over the last dwell_settle."""
         if not self.history:
             return False
-        now, settle = self.history[-1][0], self.config.dwell_settle
-        recent = [w for t, w in self.history if t >= now - settle]
-        if self.history[0][0] > now - settle or len(recent) < 2:
+        start = self.history[-1][0] - self.config.dwell_settle
+        recent = [w for t, w in self.history if t >= start]
+        if self.history[0][0] > start or len(recent) < 2:
             return False
         return max(recent) - min(recent) <= self.config.dwell_width_tolerance
 

@@ -18,6 +18,8 @@ export MPLCONFIGDIR := $(ROOT)/.cache/matplotlib
 export HF_HUB_OFFLINE := 1
 export TRANSFORMERS_OFFLINE := 1
 export PYTHONDONTWRITEBYTECODE := 1
+# numpy's OpenBLAS threads busy-wait between calls: one spinning thread per process took a core.
+export OPENBLAS_NUM_THREADS ?= 1
 
 CATKIN_ARGS := --source $(ROOT) --build $(ROOT)/$(BUILD_DIR) -DCATKIN_DEVEL_PREFIX=$(ROOT)/$(DEVEL_DIR) \
   -DPYTHON_EXECUTABLE=$(VENV)/bin/python3 -DPython3_EXECUTABLE=$(VENV)/bin/python3 \

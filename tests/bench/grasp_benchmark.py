@@ -111,12 +111,15 @@ def run_group(args) -> int:
                     "object": name,
                     "trial": trial,
                     "seed": seed,
-                    "success": bool(outcome.success and s["lifted"] and s["placed"]),
+                    "success": bool(
+                        outcome.success and s["lifted"] and s["placed"] and not s["damaged"]
+                    ),
                     "goal_success": outcome.success,
                     "reason": outcome.reason,
                     "lifted": s["lifted"],
                     "placed": s["placed"],
                     "max_compression": s["max_compression"],
+                    "damaged": s["damaged"],
                     "max_slip_m": s["max_slip_m"],
                     "final_width_m": s["final_width_m"],
                     "frames": s["frames"],

@@ -9,6 +9,8 @@
          roslaunch visgrasp_control robot.launch gpu_host:=gpu-box gpu_user:=robot \
              gpu_env_loader:=/home/robot/visgrasp/devel/env.sh
        then: rostopic pub -1 /pick_and_place/goal ... or the actionlib client of your choice. -->
+  <!-- numpy's OpenBLAS threads busy-wait (sched_yield) between calls and took a whole core. -->
+  <env name="OPENBLAS_NUM_THREADS" value="$(optenv OPENBLAS_NUM_THREADS 1)"/>
 
   <!-- Camera: a USB camera driver publishing these topics (started here with start_usb_cam). -->
   <arg name="camera_image" default="/usb_cam/image_raw"/>

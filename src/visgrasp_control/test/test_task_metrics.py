@@ -55,6 +55,13 @@ def test_not_lifted_is_not_placed():
     assert entry["lifted"] is False and entry["placed"] is False and entry["final_width_m"] is None
 
 
+def test_crush_flag_reaches_the_summary():
+    record = make_record()
+    assert summary_entry(record, "deformable", 0.047, (0.6, 0.0), 0.02)["damaged"] is False
+    record.object_samples[90].damaged = True
+    assert summary_entry(record, "deformable", 0.047, (0.6, 0.0), 0.02)["damaged"] is True
+
+
 def test_audit_widths():
     commands = [
         WidthCommand(0, "move", 0.08),

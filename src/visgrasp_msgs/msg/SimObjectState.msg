@@ -9,3 +9,7 @@ float64 compression
 # Object displacement relative to the hand since contact [m].
 float64 slip
 bool in_contact
+# Largest squeeze since reset (1 - extent / rest extent, or by the finger gap where the pads sank
+# in); damaged once it reached the object's damage limit (latched until reset).
+float64 peak_squeeze
+bool damaged

@@ -4,6 +4,10 @@
 # Soft objects: material Young's modulus [Pa] and Poisson ratio are real-world-like values; they
 # are mapped to Bullet NeoHookean Mu/Lambda by visgrasp_sim.catalogue.neohookean_parameters
 # (documented there, parameters in the `soft_material_mapping` block below).
+# damage_squeeze (soft): the squeeze, as a fraction of the rest extent across the fingers, at which
+# the object counts as crushed (ground truth `damaged`, latched until reset). Bullet's FEM does not
+# burst or squeeze out between flat pads: squeezed harder, the pads sink into the mesh instead, so
+# the upper edge of the squeeze window is this limit (a modelling choice, not a measured value).
 soft_material_mapping:
   reference_youngs_modulus: 50000.0   # [Pa] maps to reference_mu
   reference_mu: 2000.0                # Bullet Mu that was measured stable at 1/480 s, ~100 nodes
@@ -41,6 +45,7 @@ objects:
     friction: 1.2
     youngs_modulus: 80000.0
     poisson_ratio: 0.3
+    damage_squeeze: 0.4
     texture: {pattern: leaves, base: [70, 150, 50], ink: [190, 235, 140], seed: 21}
   mozzarella:
     description: slippery mozzarella ball
@@ -52,6 +57,7 @@ objects:
     friction: 1.0
     youngs_modulus: 50000.0
     poisson_ratio: 0.33
+    damage_squeeze: 0.4
     texture: {pattern: speckle, base: [245, 242, 230], ink: [150, 145, 120], seed: 22}
   croissant:
     description: croissant
@@ -66,6 +72,7 @@ objects:
     friction: 1.2
     youngs_modulus: 30000.0
     poisson_ratio: 0.25
+    damage_squeeze: 0.5
     texture: {pattern: stripes, base: [200, 140, 60], ink: [120, 70, 25], seed: 23}
   paper_towel_roll:
     description: paper towel roll (hollow)
@@ -81,4 +88,5 @@ objects:
     friction: 1.2
     youngs_modulus: 120000.0
     poisson_ratio: 0.2
+    damage_squeeze: 0.4
     texture: {pattern: flowers, base: [250, 250, 250], ink: [60, 110, 200], seed: 24}

@@ -2,6 +2,8 @@
   <!-- Headless simulated pick-and-place: Bullet sim + offline perception + grasp controller
        nodelet + StiffNET + pick_and_place_server; with driver:=true the demo driver runs the
        listed objects, writes out_dir/summary.json, plots and GIFs, and ends the launch. -->
+  <!-- numpy's OpenBLAS threads busy-wait (sched_yield) between calls and took a whole core. -->
+  <env name="OPENBLAS_NUM_THREADS" value="$(optenv OPENBLAS_NUM_THREADS 1)"/>
   <arg name="objects" default="bottle,lettuce"/>
   <arg name="out_dir" default="$(optenv VISGRASP_ROOT .)/results/demo"/>
   <arg name="driver" default="true" doc="run the demo driver (false: only the stack, e.g. for rostests)"/>

@@ -1,5 +1,7 @@
 <launch>
   <!-- Bullet sim node alone (sim time). demo.launch (task engineer) starts the full stack. -->
+  <!-- numpy's OpenBLAS threads busy-wait (sched_yield) between calls and took a whole core. -->
+  <env name="OPENBLAS_NUM_THREADS" value="$(optenv OPENBLAS_NUM_THREADS 1)"/>
   <arg name="object" default="bottle"/>
   <arg name="gripper_timing" default="ideal" doc="ideal | franka"/>
   <arg name="real_time_factor" default="0.0" doc="0 = as fast as possible"/>

@@ -139,6 +139,7 @@ class TestSimNode(unittest.TestCase):
         state = self.state.wait()
         self.assertTrue(state.lifted, state)
         self.assertGreater(state.height_above_table, 0.07)
+        self.assertFalse(state.damaged, state)  # rigid: never crushed
 
     def lift(self, height, duration=1.5):
         tf = self.tf_buffer.lookup_transform(

@@ -25,6 +25,17 @@ def test_catalogue_has_required_objects(catalogue):
         assert spec.extents()[1] < 0.075, f"{name} does not fit the open hand"
 
 
+def test_soft_objects_have_a_damage_limit(catalogue):
+    for name in catalogue.names:
+        spec = catalogue.get(name)
+        assert (0.0 < spec.damage_squeeze < 1.0) if spec.soft else spec.damage_squeeze == 0.0
+    entry = {"kind": "soft", "shape": "ellipsoid", "semi_axes": [0.03] * 3, "cells": 3}
+    entry.update(mass=0.1, friction=1.0, youngs_modulus=5e4)
+    for bad in (-0.1, 1.0, math.nan):
+        with pytest.raises(ValueError, match="damage_squeeze"):
+            cat.Catalogue({"objects": {"ball": dict(entry, damage_squeeze=bad)}})
+
+
 def test_jitter_is_seeded_and_bounded(catalogue):
     jitter = cat.Jitter(pose=0.5, size=0.1, friction=0.2, stiffness=0.3)
     a = catalogue.get("mozzarella", 7, jitter)

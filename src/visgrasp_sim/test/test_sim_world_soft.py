@@ -54,16 +54,32 @@ def lift(world, rise=0.08, seconds=1.0):
 
 
 def test_soft_ball_lifts_only_inside_squeeze_window(world):
+    # Below the window it slips out, inside it lifts intact, above it lifts crushed.
     start, squeezed = squeeze(world, 0.056)
     loose = lift(world)
-    assert not loose.lifted
+    assert not loose.lifted and not loose.damaged
     assert scaling_factor(start.pixels, loose.pixels) < 0.85  # left behind: recedes
     start, squeezed = squeeze(world, 0.04)
     held = lift(world)
     assert held.lifted and held.height_above_table > 0.06
     assert held.in_contact and held.slip < 0.03
     assert held.compression < 0.9
+    assert not held.damaged and held.peak_squeeze < world.spec.damage_squeeze
     assert scaling_factor(squeezed.pixels, held.pixels) == pytest.approx(1.0, abs=0.08)
+    squeeze(world, 0.025)
+    crushed = lift(world)
+    assert crushed.lifted and crushed.damaged
+    assert crushed.peak_squeeze >= world.spec.damage_squeeze
+
+
+def test_damage_latches_until_reset(world):
+    squeeze(world, 0.025)
+    world.set_gripper_width(0.066, 0.1)  # let go: the squeeze ends, the damage stays
+    world.step_for(0.6)
+    released = world.ground_truth()
+    assert released.damaged and not released.in_contact
+    world.reset(BALL, initial_width=0.066)
+    assert not world.ground_truth().damaged
 
 
 def test_soft_same_seed_same_trajectory():

@@ -39,6 +39,7 @@ def object_sample(t: float, msg) -> ObjectSample:
         msg.compression,
         msg.slip,
         msg.in_contact,
+        msg.damaged,
     )
 
 

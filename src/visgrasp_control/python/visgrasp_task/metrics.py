@@ -28,6 +28,7 @@ class ObjectSample:
     compression: float  # extent / rest extent (1 = undeformed)
     slip: float
     in_contact: bool
+    damaged: bool = False  # the simulator's crush flag (squeeze past the object's limit)
 
 
 @dataclass
@@ -86,6 +87,10 @@ def max_compression(record: TrialRecord) -> float:
     return float(max([0.0] + values))
 
 
+def was_damaged(record: TrialRecord) -> bool:
+    return any(s.damaged for s in record.object_samples)
+
+
 def max_slip(record: TrialRecord, start: float | None = None) -> float:
     values = [
         s.slip
@@ -138,4 +143,5 @@ def summary_entry(
     }
     entry["place_error_m"] = round(place_error, 4) if math.isfinite(place_error) else None
     entry["max_slip_m"] = round(max_slip(record, record.phase_time("lift")), 4)
+    entry["damaged"] = was_damaged(record)
     return entry

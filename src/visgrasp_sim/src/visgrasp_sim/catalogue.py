@@ -64,6 +64,7 @@ class ObjectSpec:
     description: str = ""
     youngs_modulus: float = 0.0
     poisson_ratio: float = 0.3
+    damage_squeeze: float = 0.0  # soft: squeeze that crushes it (fraction of rest); 0 = never
     scale: float = 1.0  # size jitter factor, already applied to params
     offset_xy: tuple = (0.0, 0.0)  # pose jitter on the table
     yaw: float = 0.0
@@ -137,12 +138,15 @@ class Catalogue:
             description=entry.pop("description", name),
             youngs_modulus=float(entry.pop("youngs_modulus", 0.0)),
             poisson_ratio=float(entry.pop("poisson_ratio", 0.3)),
+            damage_squeeze=float(entry.pop("damage_squeeze", 0.0)),
             params=entry,
         )
         if spec.mass <= 0 or spec.friction <= 0:
             raise ValueError(f"object {name}: mass and friction must be > 0")
         if spec.soft and spec.youngs_modulus <= 0:
             raise ValueError(f"object {name}: soft objects need youngs_modulus > 0")
+        if not (math.isfinite(spec.damage_squeeze) and 0.0 <= spec.damage_squeeze < 1.0):
+            raise ValueError(f"object {name}: damage_squeeze must be within [0, 1)")
         return spec
 
     @property

@@ -35,7 +35,8 @@ gripper : visgrasp_sim.gripper.GripperServer on the Bullet fingers (submit/cance
 render(segmentation=True) -> Frame(rgb (H, W, 3) uint8, mask (H, W) uint8, depth (H, W) m, stamp)
 camera : groundtruth.PinholeCamera;  camera_pose() -> 4x4 world_from_optical
 ground_truth(frame=None) -> GroundTruth (object pose, height above table, lifted, compression,
-    slip, in_contact, points_world (N, 3), points_cam (N, 3), pixels (N, 2), visible (N,))
+    slip, in_contact, points_world (N, 3), points_cam (N, 3), pixels (N, 2), visible (N,),
+    peak_squeeze and damaged: the squeeze window's upper edge, see objects.yaml damage_squeeze)
 joint_state() -> (names, positions, velocities) for the 7 arm + 2 finger joints
 link_transforms() -> [(parent, child, position, quat_xyzw)] for tf (world ... camera_optical_frame)
 robot_description() -> URDF text (same robot as simulated, camera links included)
@@ -115,6 +116,8 @@ class GroundTruth:
     points_cam: np.ndarray
     pixels: np.ndarray
     visible: np.ndarray
+    peak_squeeze: float = 0.0  # largest squeeze since reset (fraction of the rest extent)
+    damaged: bool = False  # peak_squeeze reached the object's damage_squeeze
 
 
 class BulletFingers(gl.FingerBackend):
@@ -230,7 +233,10 @@ class World:
             raise ValueError(f"initial_width must be within [0, 0.08], got {initial_width}")
         if hand_position is not None and not np.all(np.isfinite(hand_position)):
             raise ValueError("hand_position must be finite")
-        p = self._p
+        # A fresh physics server per scene: resetSimulation leaves soft-body state behind that
+        # made each later soft scene slower (measured +20-50% per reset).
+        self._p.disconnect()
+        self._p = p = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
         p.resetSimulation(pybullet.RESET_USE_DEFORMABLE_WORLD if spec.soft else 0)
         self.dt = float(phys["soft_timestep"] if spec.soft else phys["rigid_timestep"])
         p.setPhysicsEngineParameter(
@@ -286,10 +292,12 @@ class World:
         self._gripper_events = []
         self._contact_ref = None
         self._slip = 0.0
+        self._rest_extent = None
         self._last_contact_check = -math.inf
         self.step_for(float(cfg["object"].get("settle_time", 0.25)))
         self._rest_nodes = self._all_nodes() if spec.soft else self._object_points_world()
         self._rest_extent = self._extent_along(self._pad_band(self._rest_nodes), self.finger_axis())
+        self._peak_squeeze = 0.0
         self._rest_quat = np.asarray(orient, float)
         return spec
 
@@ -666,10 +674,18 @@ class World:
             touching.append(len(self._p.getContactPoints(self.robot, self.object, link)) > 0)
         return all(touching)
 
+    def _squeeze(self, nodes):
+        """1 - extent / rest extent across the fingers; pads that sank into the mesh (finger gap
+        below the extent) count by the gap."""
+        extent = self._extent_along(self._pad_band(nodes), self.finger_axis())
+        return 1.0 - min(extent, self.gripper_width()) / max(self._rest_extent, 1e-9)
+
     def _track_contact(self):
         if not self._fingers_touch():
             self._contact_ref = None
             return
+        if self.spec.soft and self._rest_extent is not None:
+            self._peak_squeeze = max(self._peak_squeeze, self._squeeze(self._all_nodes()))
         hand = pose_matrix(*self.hand_pose())
         pos, _ = self.object_pose()
         rel = np.linalg.inv(hand) @ np.append(pos, 1.0)
@@ -703,6 +719,9 @@ class World:
             seen = frame.depth[rows, cols]
             visible &= (np.abs(points_cam[:, 2] - seen) < 0.006) & (frame.mask[rows, cols] > 0)
         in_contact = self._fingers_touch()
+        if self.spec.soft and in_contact:
+            self._peak_squeeze = max(self._peak_squeeze, self._squeeze(nodes))
+        limit = self.spec.damage_squeeze
         return GroundTruth(
             stamp=self.time,
             name=self.spec.name,
@@ -717,6 +736,8 @@ class World:
             points_cam=points_cam,
             pixels=pixels,
             visible=visible,
+            peak_squeeze=self._peak_squeeze,
+            damaged=bool(limit > 0.0 and self._peak_squeeze >= limit),
         )
 
     # ----------------------------------------------------------------------------- robot state

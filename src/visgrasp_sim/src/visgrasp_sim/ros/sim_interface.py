@@ -267,6 +267,8 @@ class SimInterface:
             compression=gt.compression,
             slip=gt.slip,
             in_contact=gt.in_contact,
+            peak_squeeze=gt.peak_squeeze,
+            damaged=gt.damaged,
         )
         state.pose.position.x, state.pose.position.y, state.pose.position.z = gt.position
         q = state.pose.orientation

@@ -31,7 +31,7 @@ include_directories(include ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
 # ROS-free core: Procrustes, width laws, D_min calibration, replay (one source of truth for the
 # nodelet, the replay tool and the benchmarks).
 add_library(visgrasp_control_core
-  src/procrustes.cpp src/width_controller.cpp src/dmin_calibrator.cpp src/replay.cpp)
+  src/procrustes.cpp src/width_controller.cpp src/replay.cpp)
 target_link_libraries(visgrasp_control_core yaml-cpp nlohmann_json::nlohmann_json)
 # GCC 12 false positive inside Eigen's fixed-size JacobiSVD.
 set_source_files_properties(src/procrustes.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)

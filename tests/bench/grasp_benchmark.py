@@ -163,7 +163,7 @@ def run_calibrations(args, runner) -> int:
     return 0
 
 
-def fit_prior(rows: list[dict], path: str) -> None:
+def fit_prior(rows: list[dict], path: str) -> bool:
     from visgrasp_task.calibration import fit_prior_file
 
     trials = [
@@ -171,8 +171,18 @@ def fit_prior(rows: list[dict], path: str) -> None:
         for r in rows
         if r["success"] and r.get("youngs_modulus_gpa") and r["d_min"] > 0
     ]
+    soft = [t for t in trials if t["youngs_modulus_gpa"] < 0.1]
+    if not soft or len(soft) == len(trials):
+        # A line through one side of the stiffness range says nothing about the other side.
+        print(
+            f"bench: no prior written: {len(soft)} deformable and {len(trials) - len(soft)} rigid "
+            "calibration trials succeeded; the fit needs both",
+            file=sys.stderr,
+        )
+        return False
     prior = fit_prior_file(trials, path)
     print(f"bench: D_min prior {prior} from {len(trials)} calibration trials -> {path}")
+    return True
 
 
 def launch_group(group: str, args, part: str) -> list[dict]:
@@ -298,8 +308,7 @@ def main() -> int:
         if os.path.exists(part):
             os.unlink(part)
         rows = launch_group("nominal", args, part)
-        fit_prior(rows, os.path.abspath(args.fit_prior))
-        return 0
+        return 0 if fit_prior(rows, os.path.abspath(args.fit_prior)) else 1
     rows = []
     for group in dict.fromkeys(METHODS[m][0] for m in methods):
         part = os.path.join(args.out, f"part_{group}.json")

@@ -7,7 +7,6 @@
 #include <string>
 #include <vector>
 
-#include "visgrasp_control/dmin_calibrator.h"
 #include "visgrasp_control/replay.h"
 #include "visgrasp_control/width_controller.h"
 
@@ -355,38 +354,6 @@ TEST(Params, InvalidValuesNameTheParameter) {
   for (const auto& key : vc::numericParamKeys()) {
     EXPECT_TRUE(vc::setNumericParam(&p, key, vc::getNumericParam(p, key))) << key;
   }
-}
-
-TEST(DMinCalibrator, DetectsPlateauAfterRise) {
-  vc::DMinCalibrator cal(4, 0.1, 1.0);
-  for (double d : {0.0, 0.0, 0.0, 0.0, 0.0}) EXPECT_FALSE(cal.add(d));  // flat but below level
-  for (double d : {2.0, 4.0, 6.0, 7.5}) EXPECT_FALSE(cal.add(d));
-  EXPECT_FALSE(cal.add(8.0));
-  EXPECT_FALSE(cal.add(8.05));
-  EXPECT_FALSE(cal.add(7.98));
-  const auto result = cal.add(8.02);
-  ASSERT_TRUE(result.has_value());
-  EXPECT_NEAR(*result, (8.0 + 8.05 + 7.98 + 8.02) / 4, 1e-12);
-  EXPECT_TRUE(cal.done());
-  EXPECT_NEAR(*cal.add(50.0), *result, 0.0);  // latched
-  cal.reset();
-  EXPECT_FALSE(cal.done());
-}
-
-TEST(DMinCalibrator, NonFiniteRestartsWindow) {
-  vc::DMinCalibrator cal(3, 0.5);
-  cal.add(5.0);
-  cal.add(5.1);
-  EXPECT_FALSE(cal.add(kNan));
-  EXPECT_FALSE(cal.add(5.0));
-  EXPECT_FALSE(cal.add(5.0));
-  EXPECT_TRUE(cal.add(5.0).has_value());
-}
-
-TEST(DMinCalibrator, RejectsBadParameters) {
-  EXPECT_THROW(vc::DMinCalibrator(1, 0.1), std::invalid_argument);
-  EXPECT_THROW(vc::DMinCalibrator(5, -0.1), std::invalid_argument);
-  EXPECT_THROW(vc::DMinCalibrator(5, 0.1, kNan), std::invalid_argument);
 }
 
 TEST(Replay, ParsesFramesAndNonFiniteTokens) {

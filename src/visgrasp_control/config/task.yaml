@@ -14,6 +14,7 @@ names:
   controller_start: /grasp_controller/start
   controller_stop: /grasp_controller/stop
   controller_reset: /grasp_controller/reset
+  controller: /grasp_controller           # its dynamic_reconfigure server (calibration ramps d_min)
   stiffness: /stiffnet/estimate
 
 # Workspace (world frame, z = table top). pick_pose / place_pose: object footprint on the table.
@@ -53,5 +54,8 @@ timeouts: {service: 5.0, stiffness: 30.0, gripper: 8.0, perception_start: 30.0, 
            state_stale: 1.5, tracks_lost: 0.5, converge: 6.0, settle: 4.0, total: 180.0}
 gripper: {open_width: 0.08, open_speed: 0.1, min_width: 0.0, max_width: 0.08}
 slip: {drop: 0.12, frames: 4}              # s_f fall = slip; a held soft ball sags ~7 %, a 1.5 cm slip ~13 %
+# Calibration trial (the paper's upward trial): the controller's D_min ramps from start_d_min at
+# d_min_rate [1/s] while the arm lifts; D over the first `window` frames with s_f steady is D_min.
 calibration: {store_path: ~/.ros/visgrasp/calibration.json, window: 15, max_d_min: 500.0,
-              max_relative_spread: 0.25, timeout: 6.0}
+              max_relative_spread: 0.25, timeout: 6.0, start_d_min: 0.5, d_min_rate: 1.5,
+              ramp_period: 0.2, lift_sf_spread: 0.01}

@@ -45,9 +45,11 @@ class FakeWorld:
         self.lose_points_after: int | None = None
         self.bad_frames: set[int] = set()  # frames reported as FAULT too_few_points
         self.slip_after_z: float | None = None  # s_f drops once the hand is this high
+        self.scaling_wobble = 0.0  # s_f amplitude while grasping: the object does not follow
         self.publish_states = True
         self.dissimilarity = 62.0  # >= 0.8 x the reference 75: the dwell ends on settling
         self.closed_width = 0.02
+        self.configured_d_min = 10.0
         # Controller state.
         self.controller_phase = PHASE_IDLE
         self.controller_mode = 0
@@ -127,6 +129,12 @@ class FakeWorld:
         self.controller_phase = PHASE_IDLE
         return True, ""
 
+    def controller_set_d_min(self, d_min):
+        self.controller_calls.append(("set_d_min", d_min))
+        if d_min is not None:
+            self.configured_d_min = d_min
+        return True, ""
+
     def grasp_state(self):
         return self.state
 
@@ -159,6 +167,7 @@ class FakeWorld:
             self.controller_phase = phase
         if self.slip_after_z is not None and self.hand.position[2] > self.slip_after_z:
             scaling = 0.8
+        scaling -= self.scaling_wobble * (1 + math.sin(self.seq))
         self.seq += 1
         if self.tracking:
             square = np.array([[0.0, 0.0], [40.0, 0.0], [40.0, 40.0], [0.0, 40.0]])

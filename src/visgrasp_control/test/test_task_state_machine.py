@@ -234,7 +234,12 @@ def test_calibration_stores_and_is_used(tmp_path):
     assert result.success, result.reason
     assert result.d_min_source == "calibration"
     assert result.d_min == pytest.approx(14.0, abs=0.2)
-    assert world.controller_calls[1][1] == MODE_RIGID  # calibration trial uses the rigid law
+    # The trial runs the deformable law with the configured D_min ramped up, then restored.
+    start = next(c for c in world.controller_calls if c[0] == "start")
+    assert start[1] == MODE_DEFORMABLE and start[3] == 0.0
+    ramp = [c[1] for c in world.controller_calls if c[0] == "set_d_min"]
+    assert ramp[0] == pytest.approx(0.5) and ramp[-1] is None
+    assert len(ramp) > 3 and all(b > a for a, b in zip(ramp[:-2], ramp[1:-1], strict=True))
     # Survives a restart: a new store reads the file.
     reloaded = CalibrationStore(store.path)
     assert reloaded.get("mozzarella") == pytest.approx(result.d_min)
@@ -246,6 +251,21 @@ def test_calibration_stores_and_is_used(tmp_path):
     assert result2.success and result2.d_min_source == "calibration"
     starts = [c for c in world.controller_calls if c[0] == "start"]
     assert starts[-1][3] == pytest.approx(result.d_min)
+
+
+def test_calibration_fails_when_the_object_is_not_lifted(tmp_path):
+    world = FakeWorld()
+    world.scaling_wobble = 0.02  # s_f never steady: the object does not follow the hand
+    task, store = make_task(world, tmp_path, calibration={"timeout": 1.0})
+    result = task.run(Goal("lettuce", calibrate=True))
+    assert result.reason.startswith("calibration_failed") and "not lifted" in result.reason
+    assert store.get("lettuce") is None
+    assert [c for c in world.controller_calls if c[0] == "set_d_min"][-1] == ("set_d_min", None)
+
+
+def test_calibration_ramp_rejects_bad_parameters():
+    with pytest.raises(ConfigError, match="d_min_rate"):
+        config_from_dict({"calibration": {"d_min_rate": 0.0}})
 
 
 def test_calibration_fails_when_d_does_not_settle(tmp_path):

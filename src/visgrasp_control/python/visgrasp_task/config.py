@@ -57,7 +57,11 @@ class CalibrationParams:
     window: int = 15  # frames of D that must have settled
     max_relative_spread: float = 0.25
     max_d_min: float = 500.0  # larger stabilised D means unreliable tracking: refused
-    timeout: float = 6.0
+    timeout: float = 6.0  # [s] more ramp after the trial's lift, before giving up
+    start_d_min: float = 0.5  # trial: the controller's D_min ramps from here ...
+    d_min_rate: float = 1.5  # ... at this rate [1/s] (D_ref grows safety_factor times faster)
+    ramp_period: float = 0.2  # [s] between D_min updates
+    lift_sf_spread: float = 0.01  # s_f spread over the window while lifting = object follows
 
 
 @dataclass
@@ -175,8 +179,14 @@ class TaskConfig:
             raise ConfigError("slip.drop must be in (0, 1)")
         if not (math.isfinite(self.default_d_min) and self.default_d_min > 0):
             raise ConfigError("default_d_min must be positive")
-        if self.calibration.window < 2 or not self.calibration.max_relative_spread > 0:
+        cal = self.calibration
+        if cal.window < 2 or not cal.max_relative_spread > 0:
             raise ConfigError("calibration window >= 2 and max_relative_spread > 0 required")
+        ramp = (cal.start_d_min, cal.d_min_rate, cal.ramp_period, cal.lift_sf_spread)
+        if not all(math.isfinite(v) and v > 0 for v in ramp):
+            raise ConfigError(
+                "calibration start_d_min, d_min_rate, ramp_period and lift_sf_spread must be > 0"
+            )
         return self
 
 

@@ -6,6 +6,7 @@ import math
 import threading
 
 import actionlib
+import dynamic_reconfigure.client
 import numpy as np
 import rospy
 import tf2_ros
@@ -112,6 +113,9 @@ class RosTaskIO:
             "controller_reset": (names.get("controller_reset", "/grasp_controller/reset"), Trigger),
             "stiffness": (names.get("stiffness", "/stiffnet/estimate"), EstimateStiffness),
         }
+        self.controller_name = names.get("controller", "/grasp_controller")
+        self._reconfigure = None
+        self._saved_d_min: float | None = None
 
     # ----- subscriptions -----
     def _on_state(self, msg: GraspState) -> None:
@@ -268,6 +272,26 @@ class RosTaskIO:
 
     def controller_reset(self) -> tuple[bool, str]:
         return self._trigger("controller_reset")
+
+    def controller_set_d_min(self, d_min: float | None) -> tuple[bool, str]:
+        # Through the controller's dynamic_reconfigure server, which applies it mid-grasp.
+        try:
+            if self._reconfigure is None:
+                self._reconfigure = dynamic_reconfigure.client.Client(
+                    self.controller_name, timeout=self.service_timeout
+                )
+            if d_min is None:
+                if self._saved_d_min is None:
+                    return True, "nothing to restore"
+                d_min, self._saved_d_min = self._saved_d_min, None
+            elif self._saved_d_min is None:
+                self._saved_d_min = float(
+                    self._reconfigure.get_configuration(self.service_timeout)["d_min"]
+                )
+            self._reconfigure.update_configuration({"d_min": float(d_min)})
+            return True, ""
+        except (rospy.ROSException, rospy.ServiceException, KeyError, TypeError) as error:
+            return False, f"{self.controller_name} dynamic_reconfigure: {error}"
 
     def _trigger(self, key: str) -> tuple[bool, str]:
         response, error = self._call(key)

@@ -225,6 +225,10 @@ class TaskInterfaces(Protocol):
     ) -> tuple[bool, str]: ...
     def controller_stop(self) -> tuple[bool, str]: ...
     def controller_reset(self) -> tuple[bool, str]: ...
+    def controller_set_d_min(self, d_min: float | None) -> tuple[bool, str]:
+        """Sets the controller's configured D_min; None restores the value it had before."""
+        ...
+
     def grasp_state(self) -> GraspSnapshot | None: ...
     def tracked_points(self) -> TrackedFrame | None: ...
     def estimate_stiffness(self, text: str) -> StiffnessEstimate: ...
@@ -520,9 +524,14 @@ class PickAndPlaceTask:
         mode, d_choice = self._choose_mode(goal, object_text)
 
         self._enter("detect")
-        ok, message = io.controller_start(
-            mode, object_text, d_choice.d_min, config.gripper.open_width
-        )
+        d_min = d_choice.d_min
+        if goal.calibrate:
+            # The trial ramps the controller's configured D_min; 0 = no per-grasp override.
+            ok, message = io.controller_set_d_min(config.calibration.start_d_min)
+            if not ok:
+                raise TaskFailure(R_CALIBRATION, f"could not set D_min: {message}")
+            d_min = 0.0
+        ok, message = io.controller_start(mode, object_text, d_min, config.gripper.open_width)
         if not ok:
             raise TaskFailure(R_CONTROLLER, f"start failed: {message}")
         self._controller_active = True
@@ -535,6 +544,30 @@ class PickAndPlaceTask:
         self._enter("grasp")
         monitor = GraspMonitor(config, io.now, start_seq)
         self._monitor = monitor
+        if goal.calibrate:
+            try:
+                self._calibration_trial(object_text, pick, monitor)
+            finally:
+                self._stop_controller(hold=True)
+                io.controller_set_d_min(None)
+            place = config.pick_pose  # calibration puts the object back
+        else:
+            self._grasp_while_lifting(mode, pick, monitor)
+        slip_monitor = monitor.watch_slip
+        if config.hold_after_converged or goal.calibrate:
+            # Width held from here on; slip is watched on the tracked points directly.
+            self._stop_controller(hold=True)
+            watch = ScalingWatch(config)
+            watch.update(io.tracked_points())
+
+            def slip_monitor(_state):
+                watch.update(io.tracked_points())
+
+        self._transport_and_place(place, pick, height, slip_monitor)
+
+    def _grasp_while_lifting(self, mode: int, pick: Pose, monitor: GraspMonitor) -> None:
+        """Deformable: dwell until squeezed; then the law runs while the arm lifts slowly."""
+        config, io = self.config, self.io
         if mode == MODE_DEFORMABLE:
             self._hold_for(config.grasp_dwell_max, self._width_settled(monitor))
         top = pick.translated(dz=config.grasp_lift_max)
@@ -559,21 +592,6 @@ class PickAndPlaceTask:
                 raise TaskFailure(R_NOT_CONVERGED, "the grasp law did not converge")
         self._record_width()
         self._check_not_empty()
-
-        if goal.calibrate:
-            self._calibrate(object_text, monitor)
-            place = config.pick_pose
-        slip_monitor = monitor.watch_slip
-        if config.hold_after_converged:
-            # Width held from here on; slip is watched on the tracked points directly.
-            self._stop_controller(hold=True)
-            watch = ScalingWatch(config)
-            watch.update(io.tracked_points())
-
-            def slip_monitor(_state):
-                watch.update(io.tracked_points())
-
-        self._transport_and_place(place, pick, height, slip_monitor)
 
     def _transport_and_place(self, place: Pose, pick: Pose, height: float, slip_monitor) -> None:
         config, io = self.config, self.io
@@ -664,8 +682,7 @@ class PickAndPlaceTask:
             youngs = estimate.youngs_modulus_gpa
             result.youngs_modulus_gpa = youngs
         if goal.calibrate:
-            # The calibration trial closes with the rigid law: minimal squeeze that still holds.
-            mode = MODE_RIGID
+            mode = MODE_DEFORMABLE  # the trial ramps the deformable law's reference
         elif goal.mode_override != MODE_AUTO:
             mode = goal.mode_override
         elif estimate.success and estimate.mode in ("deformable", "rigid"):
@@ -680,23 +697,61 @@ class PickAndPlaceTask:
             result.d_min, result.d_min_source = choice.d_min, choice.source
         return mode, choice
 
-    def _calibrate(self, object_text: str, monitor: GraspMonitor) -> None:
-        """The paper's procedure: keep lifting slowly, take D once it has stabilised."""
+    def _calibration_trial(self, object_text: str, pick: Pose, monitor: GraspMonitor) -> None:
+        """The paper's initial upward trial with the deformable law: the fingers close onto the
+        object at the smallest D_ref, then the arm lifts slowly while the controller's D_min (and
+        with it D_ref) ramps up, so the squeeze grows gradually. D_min is D over the first window
+        in which the object follows the hand (s_f steady after a minimal lift); the width is
+        held from there on."""
+        config, io, params = self.config, self.io, self.config.calibration
         self._enter("calibrate")
-        params = self.config.calibration
-        monitor.dissimilarities.clear()
+        fingers = FingerWatch(config)
+
+        def touching(state: GraspSnapshot | None) -> str | None:
+            # Arm still: the law closes the fingers onto the object at the smallest D_ref, so
+            # that D does not pick up the view change of an object left behind by the lift.
+            if not monitor.check_health(state) or not fingers.update(io.now(), state):
+                return None
+            return MONITOR_DONE if fingers.still() else None
+
+        self._hold_for(config.grasp_dwell_max, touching)
+        start_time = io.now()
+        start_z = (io.hand_pose() or self._last_command).position[2]
+        recent: collections.deque[tuple[float, float]] = collections.deque(maxlen=params.window)
+        last_update = start_time
         found = None
 
-        def settled(state):
-            nonlocal found
-            monitor.watch_slip(state)
+        def ramp_until_lifted(state: GraspSnapshot | None) -> str | None:
+            nonlocal last_update, found
+            now = io.now()
+            if now - last_update >= params.ramp_period:
+                level = params.start_d_min + params.d_min_rate * (now - start_time)
+                ok, message = io.controller_set_d_min(level)
+                if not ok:
+                    raise TaskFailure(R_CALIBRATION, f"could not set D_min: {message}")
+                last_update = now
+            if not monitor.check_health(state):
+                return None
+            closed = fingers.update(now, state)
+            recent.append((state.scaling_factor, state.dissimilarity))
+            pose = io.hand_pose() or self._last_command
+            if not (closed and pose.position[2] - start_z >= config.min_converge_lift):
+                return None
+            scaling = [sf for sf, _ in recent]
+            if len(recent) < params.window or max(scaling) - min(scaling) > params.lift_sf_spread:
+                return None
             found = stabilised_value(
-                monitor.dissimilarities, params.window, params.max_relative_spread
+                [d for _, d in recent], params.window, params.max_relative_spread
             )
             return MONITOR_DONE if found else None
 
-        if self._hold_for(params.timeout, settled) != MONITOR_DONE or found is None:
-            raise TaskFailure(R_CALIBRATION, f"D did not settle within {params.timeout:.1f} s")
+        top = pick.translated(dz=config.grasp_lift_max)
+        if self._move(top, config.speeds.grasp_lift, ramp_until_lifted) != MONITOR_DONE:
+            if self._hold_for(params.timeout, ramp_until_lifted) != MONITOR_DONE:
+                raise TaskFailure(R_CALIBRATION, "the object was not lifted during the trial")
+        self._stop_controller(hold=True)
+        self._record_width()
+        self._check_not_empty()
         d_min, spread = found
         if d_min > params.max_d_min:
             raise TaskFailure(

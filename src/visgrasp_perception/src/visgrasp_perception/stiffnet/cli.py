@@ -1,4 +1,4 @@
-"""`stiffnet` command line: train, evaluate, predict, generate-pairs, derive-pairs."""
+"""`stiffnet` command line: train, cv, evaluate, predict, generate-pairs, derive-pairs."""
 
 import argparse
 import json
@@ -74,19 +74,60 @@ def _dataset(args):
     return folder, data_mod.load_dataset(folder)
 
 
+def _train_config(args) -> TrainConfig:
+    return TrainConfig(
+        seed=args.seed,
+        epochs=args.epochs,
+        lr=args.lr,
+        lambda_rank=args.lambda_rank,
+        lambda_reg=args.lambda_reg,
+        lambda_mode=args.lambda_mode,
+        threshold_gpa=args.threshold,
+    )
+
+
+def _add_train_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--seed", type=int, default=TrainConfig.seed)
+    parser.add_argument("--epochs", type=int, default=TrainConfig.epochs)
+    parser.add_argument("--lr", type=float, default=TrainConfig.lr)
+    parser.add_argument("--lambda-rank", type=float, default=TrainConfig.lambda_rank)
+    parser.add_argument("--lambda-reg", type=float, default=TrainConfig.lambda_reg)
+    parser.add_argument(
+        "--lambda-mode",
+        type=float,
+        default=TrainConfig.lambda_mode,
+        help="weight of the deformable/rigid logistic term (default %(default)s)",
+    )
+    parser.add_argument("--threshold", type=_positive_float, default=TrainConfig.threshold_gpa)
+
+
+def cmd_cv(args) -> int:
+    from .cv import cross_validate, format_cv_report
+
+    _, dataset = _dataset(args)
+    encoder = _encoder(args, args.encoder)
+    result = cross_validate(
+        dataset,
+        encoder.encode,
+        _train_config(args),
+        args.folds,
+        args.fold_seed,
+        log=None if args.quiet else lambda m: print(m, file=sys.stderr),
+    )
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(format_cv_report(result, encoder.encoder_id))
+    return 0
+
+
 def cmd_train(args) -> int:
     from .evaluate import evaluate
     from .train import save_checkpoint, train
 
     folder, dataset = _dataset(args)
     encoder = _encoder(args, args.encoder)
-    config = TrainConfig(
-        seed=args.seed,
-        epochs=args.epochs,
-        lr=args.lr,
-        lambda_rank=args.lambda_rank,
-        lambda_reg=args.lambda_reg,
-    )
+    config = _train_config(args)
     result = train(dataset, encoder.encode, config, progress=not args.quiet)
     metrics = evaluate(
         dataset, lambda names: result.model(_z(encoder, names)).detach().numpy(), args.threshold
@@ -253,14 +294,21 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("train", help="train and write a checkpoint")
     _add_encoder_args(p)
     p.add_argument("--out", default=str(default_checkpoint()))
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--epochs", type=int, default=TrainConfig.epochs)
-    p.add_argument("--lr", type=float, default=TrainConfig.lr)
-    p.add_argument("--lambda-rank", type=float, default=1.0)
-    p.add_argument("--lambda-reg", type=float, default=1.0)
-    p.add_argument("--threshold", type=_positive_float, default=0.1)
+    _add_train_args(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_train)
+
+    p = sub.add_parser(
+        "cv",
+        help="k-fold cross-validation on the training objects (the held-out split is not used)",
+    )
+    _add_encoder_args(p)
+    _add_train_args(p)
+    p.add_argument("--folds", type=int, default=5)
+    p.add_argument("--fold-seed", type=int, default=0, help="seed of the fold assignment")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--quiet", action="store_true", help="no per-fold log")
+    p.set_defaults(func=cmd_cv)
 
     p = sub.add_parser("evaluate", help="held-out metrics and the paper's Table II objects")
     _add_encoder_args(p, for_training=False)

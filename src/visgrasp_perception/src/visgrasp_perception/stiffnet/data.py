@@ -37,6 +37,19 @@ def tier_of_modulus(k_gpa: float) -> int:
     return int(min(NUM_TIERS, max(1, math.floor(math.log10(k_gpa)) + 6)))
 
 
+def tier_is_rigid(tier: int, threshold_gpa: float) -> bool | None:
+    """Side of the threshold of every modulus in class `tier`: True rigid, False deformable,
+    None when the class straddles the threshold."""
+    log_thr = math.log10(threshold_gpa)
+    low = -math.inf if tier <= 1 else tier - 6
+    high = math.inf if tier >= NUM_TIERS else tier - 5
+    if low >= log_thr:
+        return True
+    if high <= log_thr:
+        return False
+    return None
+
+
 @dataclass(frozen=True)
 class Pair:
     a: str
@@ -62,6 +75,9 @@ class Dataset:
 
     def heldout_ground_truth(self) -> dict[str, float]:
         return {n: k for n, k in self.ground_truth.items() if n in self.heldout}
+
+    def train_curated(self) -> dict[str, int]:
+        return {n: t for n, t in self.curated_tiers.items() if n not in self.heldout}
 
     def heldout_curated(self) -> dict[str, int]:
         return {n: t for n, t in self.curated_tiers.items() if n in self.heldout}

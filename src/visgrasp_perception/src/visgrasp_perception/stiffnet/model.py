@@ -85,7 +85,25 @@ def reg_loss(
     return (weight * per_item).sum() / weight.sum()
 
 
-def total_loss(
-    l_rank: torch.Tensor, l_reg: torch.Tensor, lambda_rank: float, lambda_reg: float
+def mode_loss(
+    l_pred: torch.Tensor, rigid: torch.Tensor, log_threshold: float, temperature: float = 1.0
 ) -> torch.Tensor:
-    return lambda_rank * l_rank + lambda_reg * l_reg
+    """Logistic loss of the deformable/rigid side: BCE(sigmoid((l_hat - log k_thr) / T), rigid)."""
+    if l_pred.numel() == 0:
+        return l_pred.new_zeros(())
+    logits = (l_pred - log_threshold) / temperature
+    return F.binary_cross_entropy_with_logits(logits, rigid.to(l_pred.dtype))
+
+
+def total_loss(
+    l_rank: torch.Tensor,
+    l_reg: torch.Tensor,
+    lambda_rank: float,
+    lambda_reg: float,
+    l_mode: torch.Tensor | None = None,
+    lambda_mode: float = 0.0,
+) -> torch.Tensor:
+    loss = lambda_rank * l_rank + lambda_reg * l_reg
+    if l_mode is not None and lambda_mode:
+        loss = loss + lambda_mode * l_mode
+    return loss

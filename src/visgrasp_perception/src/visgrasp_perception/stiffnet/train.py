@@ -11,9 +11,9 @@ import numpy as np
 import torch
 
 from ..fileio import atomic_output
-from .data import Dataset
+from .data import Dataset, tier_is_rigid
 from .errors import CheckpointFormatError, CheckpointMismatchError, CheckpointNotFoundError
-from .model import MarginNet, StiffNet, rank_loss, reg_loss, total_loss
+from .model import MarginNet, StiffNet, mode_loss, rank_loss, reg_loss, total_loss
 from .paths import train_command
 
 CHECKPOINT_FORMAT = "visgrasp-stiffnet/1"
@@ -21,8 +21,9 @@ CHECKPOINT_FORMAT = "visgrasp-stiffnet/1"
 
 @dataclass
 class TrainConfig:
+    # epochs and lambda_mode chosen by `stiffnet cv` on the training objects (README)
     seed: int = 0
-    epochs: int = 20
+    epochs: int = 40
     batch_pairs: int = 256
     lr: float = 2e-3
     weight_decay: float = 1e-4
@@ -35,6 +36,10 @@ class TrainConfig:
     clean_reg: bool = False  # regression term on noise-free embeddings
     balance_classes: bool = False  # weight L_reg so deformable and rigid objects count equally
     threshold_gpa: float = 0.1
+    # weight of the logistic deformable/rigid term on training objects whose side of
+    # threshold_gpa is known (ground truth, and curated classes that do not straddle it)
+    lambda_mode: float = 3.0
+    mode_temperature: float = 1.0  # in natural-log units of the modulus
     input_noise: float = 0.03  # std of Gaussian noise added to z (then re-normalised) in training
     extra: dict = field(default_factory=dict)
 
@@ -71,6 +76,18 @@ def train(dataset: Dataset, embed, config: TrainConfig, progress: bool = False) 
             n_soft, n_rigid = int(soft.sum()), int((~soft).sum())
             if n_soft and n_rigid:
                 reg_weight = torch.where(soft, 0.5 / n_soft, 0.5 / n_rigid) * len(gt_k)
+        mode_names, mode_rigid = [], []
+        if config.lambda_mode:
+            sides = {n: k >= config.threshold_gpa for n, k in gt.items()}
+            for name, tier in dataset.train_curated().items():
+                side = tier_is_rigid(tier, config.threshold_gpa)
+                if name in index and side is not None:
+                    sides[name] = side
+            mode_names = sorted(sides)
+            mode_rigid = [float(sides[n]) for n in mode_names]
+        mode_idx = torch.tensor([index[n] for n in mode_names], dtype=torch.long)
+        mode_y = _tensor(mode_rigid)
+        log_threshold = math.log(config.threshold_gpa)
         pairs = dataset.train_pairs()
         pa = torch.tensor([index[p.a] for p in pairs], dtype=torch.long)
         pb = torch.tensor([index[p.b] for p in pairs], dtype=torch.long)
@@ -121,7 +138,14 @@ def train(dataset: Dataset, embed, config: TrainConfig, progress: bool = False) 
                 )
                 l_gt = model(z[gt_idx]) if config.clean_reg and z_in is not z else l_all[gt_idx]
                 l_reg = reg_loss(l_gt, gt_k, config.huber_delta, reg_weight)
-                loss = total_loss(l_rank, l_reg, config.lambda_rank, config.lambda_reg)
+                l_mode = None
+                if len(mode_idx):
+                    l_mode = mode_loss(
+                        l_all[mode_idx], mode_y, log_threshold, config.mode_temperature
+                    )
+                loss = total_loss(
+                    l_rank, l_reg, config.lambda_rank, config.lambda_reg, l_mode, config.lambda_mode
+                )
                 optimizer.zero_grad(set_to_none=True)
                 loss.backward()
                 optimizer.step()

@@ -1,27 +1,15 @@
 """StiffNET cross-validation on the training objects, and the deformable/rigid term."""
 
-import hashlib
 import json
 
 import numpy as np
 import pytest
 import torch
+from stiffnet_fakes import fake_embed
 from visgrasp_perception.stiffnet.cv import cross_validate, make_folds
 from visgrasp_perception.stiffnet.data import Dataset, Pair, tier_is_rigid
 from visgrasp_perception.stiffnet.model import mode_loss, total_loss
 from visgrasp_perception.stiffnet.train import TrainConfig
-
-
-def fake_embed(dim=32):
-    def embed(texts):
-        rows = []
-        for text in texts:
-            seed = int(hashlib.sha256(text.encode()).hexdigest()[:8], 16)
-            rows.append(np.random.default_rng(seed).normal(size=dim))
-        z = np.array(rows, dtype=np.float32).reshape(len(texts), dim)
-        return z / np.maximum(np.linalg.norm(z, axis=1, keepdims=True), 1e-12)
-
-    return embed
 
 
 def tiny_dataset():

@@ -1,11 +1,10 @@
 """StiffNET losses, margin network and a tiny training run (no ROS, no real encoder)."""
 
-import hashlib
 import math
 
-import numpy as np
 import pytest
 import torch
+from stiffnet_fakes import fake_embed
 from visgrasp_perception.stiffnet.data import Dataset, Pair
 from visgrasp_perception.stiffnet.model import MarginNet, StiffNet, rank_loss, reg_loss, total_loss
 from visgrasp_perception.stiffnet.train import TrainConfig, train
@@ -66,18 +65,6 @@ def test_stiffnet_output_is_log_modulus_plus_bias():
         net.f[-1].weight.zero_()
     out = net(torch.randn(3, 4))
     assert torch.allclose(out, torch.full((3,), math.log(2.5)))
-
-
-def fake_embed(dim=32):
-    def embed(texts):
-        rows = []
-        for text in texts:
-            seed = int(hashlib.sha256(text.encode()).hexdigest()[:8], 16)
-            rows.append(np.random.default_rng(seed).normal(size=dim))
-        z = np.array(rows, dtype=np.float32)
-        return z / np.linalg.norm(z, axis=1, keepdims=True)
-
-    return embed
 
 
 def tiny_dataset():

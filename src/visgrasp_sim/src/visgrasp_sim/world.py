@@ -69,6 +69,7 @@ ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
 FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
 HAND_DOWN = (1.0, 0.0, 0.0, 0.0)  # panda_hand z down, fingers along world y
 FINGER_TIP_OFFSET = 0.105  # panda_hand origin -> point between the finger pads [m]
+PAD_HALF_WIDTH = 0.01  # [m] half the width of a Franka Hand finger pad
 
 
 def load_yaml_config(value, default_name):
@@ -656,11 +657,15 @@ class World:
         return quat_to_matrix(quat)[:, 1]
 
     def _pad_band(self, points, half_height=0.015):
-        """Points at the height of the finger pads (all points if none are)."""
+        """Points between the finger pads: at their height and within their width (all points
+        if none are). Without the width limit, the parts of an elongated object beside the pads
+        counted in its extent across the fingers."""
         pos, quat = self.hand_pose()
-        approach = quat_to_matrix(quat)[:, 2]
-        offset = (points - pos) @ approach - FINGER_TIP_OFFSET
-        band = points[np.abs(offset) < half_height]
+        axes = quat_to_matrix(quat)
+        rel = points - pos
+        height = rel @ axes[:, 2] - FINGER_TIP_OFFSET
+        lateral = rel @ axes[:, 0]
+        band = points[(np.abs(height) < half_height) & (np.abs(lateral) < PAD_HALF_WIDTH)]
         return band if len(band) >= 2 else points
 
     @staticmethod

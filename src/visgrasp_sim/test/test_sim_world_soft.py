@@ -82,6 +82,18 @@ def test_damage_latches_until_reset(world):
     assert not world.ground_truth().damaged
 
 
+def test_elongated_object_compression_counts_only_what_is_between_the_pads(world):
+    # A croissant is longer than the pads: its ends beside them must not hide the squeeze.
+    world.reset("croissant", initial_width=0.07)
+    world.set_gripper_width(0.04, 0.05)
+    world.step_for(1.0)
+    state = world.ground_truth()
+    squeeze_by_gap = 1.0 - world.gripper_width() / world._rest_extent
+    assert state.in_contact and squeeze_by_gap > 0.15
+    assert 1.0 - state.compression == pytest.approx(squeeze_by_gap, abs=0.05)
+    assert state.peak_squeeze == pytest.approx(squeeze_by_gap, abs=0.05)
+
+
 def test_soft_same_seed_same_trajectory():
     def run(seed):
         with World() as w:

@@ -37,7 +37,7 @@ build: setup
 test: build
 	@tools/run_tests.sh $(BUILD_DIR) $(DEVEL_DIR)
 
-# Soft-object pick-and-place end to end: thin margin (21 of 24 recorded trials passed, see README).
+# Soft-object pick-and-place end to end: thin margin (23 of 26 recorded trials passed, see README).
 test-soft: build
 	@tools/run_e2e.sh $(BUILD_DIR) $(DEVEL_DIR) tests/e2e_soft
 	@catkin_test_results $(BUILD_DIR)/test_results/e2e_soft

@@ -620,18 +620,21 @@ class PickAndPlaceTask:
         self._enter("retreat")
         self._move(place.translated(dz=config.retreat_height), config.speeds.retreat)
 
-    def _width_settled(self, monitor: GraspMonitor) -> Monitor:
-        """Monitor that ends once the fingers have closed from open and stopped with D near its
-        reference (the object squeezed before the lift; a hand resting between slow commands or
-        fingers only touching the object do not end it)."""
+    def _width_settled(
+        self, monitor: GraspMonitor, fingers: FingerWatch | None = None, near_reference=True
+    ) -> Monitor:
+        """Monitor that ends once the fingers have closed from open and stopped, by default with
+        D near its reference (the object squeezed before the lift; a hand resting between slow
+        commands or fingers only touching the object do not end it)."""
         config = self.config
-        fingers = FingerWatch(config)
+        fingers = fingers or FingerWatch(config)
 
         def settled(state: GraspSnapshot | None) -> str | None:
             if not monitor.check_health(state) or not fingers.update(self.io.now(), state):
                 return None
             reference = state.reference_dissimilarity
-            if not (reference > 0 and state.dissimilarity >= config.dwell_reference * reference):
+            dwell = config.dwell_reference * reference
+            if near_reference and not (reference > 0 and state.dissimilarity >= dwell):
                 return None
             return MONITOR_DONE if fingers.still() else None
 
@@ -706,14 +709,9 @@ class PickAndPlaceTask:
         config, io, params = self.config, self.io, self.config.calibration
         self._enter("calibrate")
         fingers = FingerWatch(config)
-
-        def touching(state: GraspSnapshot | None) -> str | None:
-            # Arm still: the law closes the fingers onto the object at the smallest D_ref, so
-            # that D does not pick up the view change of an object left behind by the lift.
-            if not monitor.check_health(state) or not fingers.update(io.now(), state):
-                return None
-            return MONITOR_DONE if fingers.still() else None
-
+        # Arm still: the law closes the fingers onto the object at the smallest D_ref, so that
+        # D does not pick up the view change of an object left behind by the lift.
+        touching = self._width_settled(monitor, fingers, near_reference=False)
         self._hold_for(config.grasp_dwell_max, touching)
         start_time = io.now()
         start_z = (io.hand_pose() or self._last_command).position[2]

@@ -297,7 +297,7 @@ class World:
         self._last_contact_check = -math.inf
         self.step_for(float(cfg["object"].get("settle_time", 0.25)))
         self._rest_nodes = self._all_nodes() if spec.soft else self._object_points_world()
-        self._rest_extent = self._extent_along(self._pad_band(self._rest_nodes), self.finger_axis())
+        self._rest_extent = self._extent_between_pads(self._rest_nodes)
         self._peak_squeeze = 0.0
         self._rest_quat = np.asarray(orient, float)
         return spec
@@ -679,10 +679,12 @@ class World:
             touching.append(len(self._p.getContactPoints(self.robot, self.object, link)) > 0)
         return all(touching)
 
-    def _squeeze(self, nodes):
+    def _extent_between_pads(self, points):
+        return self._extent_along(self._pad_band(points), self.finger_axis())
+
+    def _squeeze(self, extent):
         """1 - extent / rest extent across the fingers; pads that sank into the mesh (finger gap
         below the extent) count by the gap."""
-        extent = self._extent_along(self._pad_band(nodes), self.finger_axis())
         return 1.0 - min(extent, self.gripper_width()) / max(self._rest_extent, 1e-9)
 
     def _track_contact(self):
@@ -690,7 +692,8 @@ class World:
             self._contact_ref = None
             return
         if self.spec.soft and self._rest_extent is not None:
-            self._peak_squeeze = max(self._peak_squeeze, self._squeeze(self._all_nodes()))
+            extent = self._extent_between_pads(self._all_nodes())
+            self._peak_squeeze = max(self._peak_squeeze, self._squeeze(extent))
         hand = pose_matrix(*self.hand_pose())
         pos, _ = self.object_pose()
         rel = np.linalg.inv(hand) @ np.append(pos, 1.0)
@@ -703,9 +706,8 @@ class World:
         if self.spec.soft:
             nodes = self._all_nodes()
             lowest = float(nodes[:, 2].min())
-            compression = self._extent_along(self._pad_band(nodes), self.finger_axis()) / max(
-                self._rest_extent, 1e-9
-            )
+            extent = self._extent_between_pads(nodes)
+            compression = extent / max(self._rest_extent, 1e-9)
         else:
             aabb_min, _ = self._p.getAABB(self.object)
             lowest = float(aabb_min[2])
@@ -725,7 +727,7 @@ class World:
             visible &= (np.abs(points_cam[:, 2] - seen) < 0.006) & (frame.mask[rows, cols] > 0)
         in_contact = self._fingers_touch()
         if self.spec.soft and in_contact:
-            self._peak_squeeze = max(self._peak_squeeze, self._squeeze(nodes))
+            self._peak_squeeze = max(self._peak_squeeze, self._squeeze(extent))
         limit = self.spec.damage_squeeze
         return GroundTruth(
             stamp=self.time,

@@ -67,11 +67,7 @@ def cross_validate(
             log(f"fold {i + 1}/{folds}: {len(names)} objects, trained in {result.seconds:.1f} s")
     train_gt = dataset.train_ground_truth()
     gt = {n: k for n, k in train_gt.items() if n in log10_pred}
-    curated = {
-        n: t
-        for n, t in dataset.curated_tiers.items()
-        if n in log10_pred and n not in dataset.heldout
-    }
+    curated = {n: t for n, t in dataset.train_curated().items() if n in log10_pred}
     return {
         "folds": folds,
         "fold_seed": fold_seed,

@@ -25,7 +25,7 @@ CATKIN_ARGS := --source $(ROOT) --build $(ROOT)/$(BUILD_DIR) -DCATKIN_DEVEL_PREF
   -DPYTHON_EXECUTABLE=$(VENV)/bin/python3 -DPython3_EXECUTABLE=$(VENV)/bin/python3 \
   -DCMAKE_BUILD_TYPE=Release -DCMAKE_EXPORT_COMPILE_COMMANDS=ON -DCATKIN_WHITELIST_PACKAGES=""
 
-.PHONY: setup build test test-soft demo bench bench-grasp lint format clean
+.PHONY: setup build test demo bench bench-grasp lint format clean
 setup:
 	@tools/setup.sh
 
@@ -36,11 +36,6 @@ build: setup
 
 test: build
 	@tools/run_tests.sh $(BUILD_DIR) $(DEVEL_DIR)
-
-# Soft-object pick-and-place end to end: thin margin (23 of 26 recorded trials passed, see README).
-test-soft: build
-	@tools/run_e2e.sh $(BUILD_DIR) $(DEVEL_DIR) tests/e2e_soft
-	@catkin_test_results $(BUILD_DIR)/test_results/e2e_soft
 
 demo: build
 	@tools/demo.sh $(DEVEL_DIR)

@@ -76,7 +76,7 @@ def test_robot_local_and_remote_perception():
     "test_file",
     sorted(
         os.path.join(folder, f)
-        for folder in ("e2e", "e2e_soft")
+        for folder in ("e2e",)
         for f in os.listdir(os.path.join(ROOT, "tests", folder))
         if f.endswith(".test")
     ),

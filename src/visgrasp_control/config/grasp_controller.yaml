@@ -26,9 +26,10 @@ w_initial: 0.08
 d_filter_tau: 0.0
 max_width_rate: 0.0
 dead_band: 0.0
-windup_margin: 0.006        # [m] deformable: command at most this far below the measured width
+windup_margin: 0.003        # [m] deformable: command at most this far below the measured width
 release_margin: 0.002       # [m] ... and above it (slow to let go: a drop is the worse error).
-                            # Both for the Franka Hand's ~1 s latency (the law overshot); 0 = off
+                            # Both for the Franka Hand's ~1 s latency (the law overshot; 6 mm
+                            # steps still made a limit cycle); 0 = off
 min_visible_points: 3
 converge_window: 15
 converge_sf_tolerance: 0.005

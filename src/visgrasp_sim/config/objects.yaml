@@ -40,7 +40,7 @@ objects:
     kind: soft
     shape: ellipsoid
     semi_axes: [0.034, 0.034, 0.03]
-    cells: 4
+    cells: 4                 # tet grid cells per axis (x, y even: mirror-symmetric); 125 nodes
     mass: 0.12
     friction: 1.2
     youngs_modulus: 80000.0

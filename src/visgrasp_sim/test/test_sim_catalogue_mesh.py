@@ -29,7 +29,7 @@ def test_soft_objects_have_a_damage_limit(catalogue):
     for name in catalogue.names:
         spec = catalogue.get(name)
         assert (0.0 < spec.damage_squeeze < 1.0) if spec.soft else spec.damage_squeeze == 0.0
-    entry = {"kind": "soft", "shape": "ellipsoid", "semi_axes": [0.03] * 3, "cells": 3}
+    entry = {"kind": "soft", "shape": "ellipsoid", "semi_axes": [0.03] * 3, "cells": 4}
     entry.update(mass=0.1, friction=1.0, youngs_modulus=5e4)
     for bad in (-0.1, 1.0, math.nan):
         with pytest.raises(ValueError, match="damage_squeeze"):
@@ -73,6 +73,7 @@ def test_neohookean_mapping(catalogue):
     "mesh",
     [
         tetmesh.ellipsoid((0.03, 0.03, 0.027), 4),
+        tetmesh.ellipsoid((0.03, 0.03, 0.027), (4, 4, 3)),
         tetmesh.croissant(0.1, 0.05, 0.035, 3, 0.5),
         tetmesh.tube(0.034, 0.018, 0.09, 12, 2, 3),
     ],
@@ -94,11 +95,11 @@ def test_tet_meshes_valid_and_closed(mesh):
     assert volume == pytest.approx(vol.sum(), rel=1e-9)
 
 
-@pytest.mark.parametrize("axis", [0, 1, 2])
-def test_ellipsoid_mesh_is_mirror_symmetric(axis):
+@pytest.mark.parametrize("axis,cells", [(0, 4), (1, 4), (2, 4), (0, (4, 4, 3)), (1, (4, 4, 3))])
+def test_ellipsoid_mesh_is_mirror_symmetric(axis, cells):
     # A mesh split the same way in every cell leans along the split diagonal: Bullet then let a
     # soft ball resting on the table drift about 1 mm/s along it.
-    mesh = tetmesh.ellipsoid((0.03, 0.03, 0.027), 4)
+    mesh = tetmesh.ellipsoid((0.03, 0.03, 0.027), cells)
     mirrored = mesh.nodes.copy()
     mirrored[:, axis] *= -1
     dist = np.linalg.norm(mirrored[:, None] - mesh.nodes[None], axis=2)
@@ -108,6 +109,23 @@ def test_ellipsoid_mesh_is_mirror_symmetric(axis):
     assert {tuple(sorted(image[t])) for t in mesh.tets} == tets
 
 
+def test_odd_cells_across_a_mirror_axis_are_refused():
+    # An odd count leaves a middle cell that cannot mirror itself (a 3-cell ball crept 3.9 mm in
+    # 1.5 s on the table, the 4-cell one 0.002 mm).
+    for bad in (3, (4, 3, 4), (5, 4, 4)):
+        with pytest.raises(ValueError, match="must be even"):
+            tetmesh.ellipsoid((0.03, 0.03, 0.03), bad)
+    with pytest.raises(ValueError, match="must be even"):
+        tetmesh.croissant(0.1, 0.05, 0.035, (5, 3, 3))
+    for bad in (1, (4, 4), (4, 4, 1), "four", (4, None, 4)):
+        with pytest.raises(ValueError, match="cells"):
+            tetmesh.ellipsoid((0.03, 0.03, 0.03), bad)
+    entry = {"kind": "soft", "shape": "ellipsoid", "semi_axes": [0.03] * 3, "cells": [4, 3, 4]}
+    entry.update(mass=0.1, friction=1.0, youngs_modulus=5e4, damage_squeeze=0.4)
+    with pytest.raises(ValueError, match="object ball: ellipsoid cells along xy must be even"):
+        cat.Catalogue({"objects": {"ball": entry}})
+
+
 def test_tube_is_hollow():
     mesh = tetmesh.tube(0.034, 0.018, 0.09)
     radius = np.hypot(mesh.nodes[:, 0], mesh.nodes[:, 1])
@@ -115,7 +133,7 @@ def test_tube_is_hollow():
 
 
 def test_vtk_and_obj_files(tmp_path):
-    mesh = tetmesh.ellipsoid((0.03, 0.03, 0.03), 3)
+    mesh = tetmesh.ellipsoid((0.03, 0.03, 0.03), (4, 4, 3))
     path = tmp_path / "m.vtk"
     tetmesh.write_vtk(mesh, str(path))
     lines = path.read_text().splitlines()

@@ -147,6 +147,11 @@ class Catalogue:
             raise ValueError(f"object {name}: soft objects need youngs_modulus > 0")
         if not (math.isfinite(spec.damage_squeeze) and 0.0 <= spec.damage_squeeze < 1.0):
             raise ValueError(f"object {name}: damage_squeeze must be within [0, 1)")
+        if shape in tetmesh.CELL_RATIOS and "cells" in spec.params:
+            try:
+                tetmesh.cell_counts(spec.params["cells"], shape)
+            except ValueError as error:
+                raise ValueError(f"object {name}: {error}") from None
         return spec
 
     @property
@@ -244,10 +249,10 @@ def build_assets(spec: ObjectSpec, directory: str, gt_points: int = 24, seed: in
         return ObjectAssets(obj, png, surface_points=np.vstack([side, top]))
     p = spec.params
     if spec.shape == "ellipsoid":
-        mesh = tetmesh.ellipsoid(p["semi_axes"], int(p.get("cells", 4)))
+        mesh = tetmesh.ellipsoid(p["semi_axes"], p.get("cells", 4))
     elif spec.shape == "croissant":
         mesh = tetmesh.croissant(
-            p["length"], p["width"], p["height"], int(p.get("cells", 3)), float(p.get("bend", 0.5))
+            p["length"], p["width"], p["height"], p.get("cells", 3), float(p.get("bend", 0.5))
         )
     else:
         mesh = tetmesh.tube(

@@ -3,12 +3,14 @@
 Every shape starts from a structured hexahedral grid whose cells are each split into six
 tetrahedra around a cell diagonal (Kuhn subdivision), mirrored in every other cell along each axis:
 neighbouring cells, mirror images of each other, split their shared face the same way, so the mesh
-is conforming, and it has no preferred diagonal (a soft ball does not drift along one). The grid
-is then mapped onto the shape:
+is conforming, and it has no preferred diagonal (a soft ball does not drift along one). That needs
+an even number of cells along each mirror axis of the shape (an odd count leaves a middle cell
+that cannot mirror itself), which `ellipsoid` (x, y) and `croissant` (x) enforce. The grid is
+then mapped onto the shape:
 
-* `ellipsoid(semi_axes, n)`: cube [-1, 1]^3 mapped radially onto the unit ball, then scaled.
-* `croissant(length, width, height, n, bend)`: an elongated ellipsoid, tapered towards its tips
-  and bent around the vertical axis.
+* `ellipsoid(semi_axes, cells)`: cube [-1, 1]^3 mapped radially onto the unit ball, then scaled.
+* `croissant(length, width, height, cells, bend)`: an elongated ellipsoid, tapered towards its
+  tips and bent around the vertical axis.
 * `tube(outer_radius, inner_radius, height, n_theta, n_radial, n_z)`: a hollow cylinder, periodic
   in angle (a paper towel roll).
 
@@ -98,12 +100,37 @@ def _oriented(nodes, tets) -> TetMesh:
     return mesh
 
 
-def ellipsoid(semi_axes, n: int = 4) -> TetMesh:
-    """Ellipsoid with (a, b, c) semi-axes; n cells per axis ((n + 1)^3 nodes)."""
-    if n < 2:
-        raise ValueError("ellipsoid needs n >= 2")
-    idx, tets = _hex_grid((n, n, n))
-    ball = _cube_to_ball(idx / n * 2.0 - 1.0)
+# Per shape: how an int `cells` n spreads over (x, y, z), and the axes the shape is mirror-symmetric
+# about, where the cell count must be even (the croissant is bent in y).
+CELL_RATIOS = {"ellipsoid": (1, 1, 1), "croissant": (2, 1, 1)}
+MIRROR_AXES = {"ellipsoid": (0, 1), "croissant": (0,)}
+
+
+def cell_counts(cells, shape_name) -> tuple:
+    """(nx, ny, nz) from an int n (times the shape's ratios) or a 3-sequence."""
+    try:
+        if isinstance(cells, (int, np.integer)):
+            shape = tuple(int(cells) * f for f in CELL_RATIOS[shape_name])
+        else:
+            shape = tuple(int(c) for c in cells)
+    except (TypeError, ValueError):
+        raise ValueError(f"cells must be an int or three ints, got {cells!r}") from None
+    if len(shape) != 3 or min(shape) < 2:
+        raise ValueError(f"cells must be >= 2 per axis, got {cells!r}")
+    mirror_axes = MIRROR_AXES[shape_name]
+    if any(shape[axis] % 2 for axis in mirror_axes):
+        # A middle cell cannot be its own mirror image: the mesh then leans and Bullet lets the
+        # object creep across the table untouched.
+        axes = "".join("xyz"[axis] for axis in mirror_axes)
+        raise ValueError(f"{shape_name} cells along {axes} must be even (mirror symmetry): {shape}")
+    return shape
+
+
+def ellipsoid(semi_axes, cells=4) -> TetMesh:
+    """Ellipsoid with (a, b, c) semi-axes; `cells` per axis (int or (nx, ny, nz))."""
+    shape = cell_counts(cells, "ellipsoid")
+    idx, tets = _hex_grid(shape)
+    ball = _cube_to_ball(idx / np.asarray(shape, float) * 2.0 - 1.0)
     return _oriented(ball * np.asarray(semi_axes, float), tets)
 
 
@@ -124,12 +151,15 @@ def _cube_to_ball(cube: np.ndarray) -> np.ndarray:
     return on_sphere * shell
 
 
-def croissant(length: float, width: float, height: float, n: int = 4, bend: float = 0.6):
-    """Tapered ellipsoid bent in the horizontal plane; `bend` = total bend angle / pi."""
-    nx = 2 * n
-    idx, tets = _hex_grid((nx, n, n))
+def croissant(length: float, width: float, height: float, cells=3, bend: float = 0.6):
+    """Tapered ellipsoid bent in the horizontal plane; `bend` = total bend angle / pi.
+
+    `cells`: (along, across, up) counts, or an int n for (2n, n, n).
+    """
+    nx, ny, nz = cell_counts(cells, "croissant")
+    idx, tets = _hex_grid((nx, ny, nz))
     u = idx[:, 0] / nx * 2.0 - 1.0
-    cube = np.column_stack([u, idx[:, 1] / n * 2 - 1, idx[:, 2] / n * 2 - 1])
+    cube = np.column_stack([u, idx[:, 1] / ny * 2 - 1, idx[:, 2] / nz * 2 - 1])
     square = cube[:, 1:]
     shell = np.max(np.abs(square), axis=1, keepdims=True)
     q = np.divide(square, shell, out=np.zeros_like(square), where=shell > 0)

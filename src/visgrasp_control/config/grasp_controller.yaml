@@ -30,6 +30,10 @@ windup_margin: 0.003        # [m] deformable: command at most this far below the
 release_margin: 0.002       # [m] ... and above it (slow to let go: a drop is the worse error).
                             # Both for the Franka Hand's ~1 s latency (the law overshot; 6 mm
                             # steps still made a limit cycle); 0 = off
+free_windup_margin: 0.006   # [m] windup_margin until contact (D >= d_min): closes on the object
+                            # 2x faster; an overshoot there squeezes nothing; 0 = off
+max_reopen: 0.003           # [m] after contact: at most this above the narrowest measured width
+                            # (the law re-opening while the arm lifts let a mozzarella drop)
 min_visible_points: 3
 converge_window: 15
 converge_sf_tolerance: 0.005

@@ -45,6 +45,8 @@ const NumericField kFields[] = {
     {"dead_band", &LawParams::dead_band, nullptr},
     {"windup_margin", &LawParams::windup_margin, nullptr},
     {"release_margin", &LawParams::release_margin, nullptr},
+    {"free_windup_margin", &LawParams::free_windup_margin, nullptr},
+    {"max_reopen", &LawParams::max_reopen, nullptr},
     {"min_visible_points", nullptr, &LawParams::min_visible_points},
     {"converge_window", nullptr, &LawParams::converge_window},
     {"converge_sf_tolerance", &LawParams::converge_sf_tolerance, nullptr},
@@ -95,6 +97,8 @@ void validateParams(const LawParams& p) {
   if (p.dead_band >= p.w_max - p.w_min) reject("dead_band", p.dead_band, "must be < w_max - w_min");
   requireNonNegative("windup_margin", p.windup_margin);
   requireNonNegative("release_margin", p.release_margin);
+  requireNonNegative("free_windup_margin", p.free_windup_margin);
+  requireNonNegative("max_reopen", p.max_reopen);
   if (p.min_visible_points < Procrustes::kMinPoints) {
     reject("min_visible_points", p.min_visible_points, "must be >= 3");
   }
@@ -182,6 +186,9 @@ void WidthController::reset(double initial_width) {
   law_width_ = clampWidth(params_, start);
   output_width_ = law_width_;
   filtered_d_ = 0.0;
+  contact_seen_ = false;
+  narrowest_since_contact_ = std::numeric_limits<double>::infinity();
+  reopen_capped_ = false;
   have_stamp_ = false;
   sf_window_fill_ = 0;
   sf_window_next_ = 0;
@@ -196,6 +203,8 @@ bool WidthController::updateConvergence(double scaling_factor, double dissimilar
   const auto [lo, hi] = std::minmax_element(sf_window_.begin(), sf_window_.end());
   if (*hi - *lo > params_.converge_sf_tolerance) return false;
   if (params_.mode == GraspMode::kRigid) return true;
+  // Pinned at the re-open cap with D above D_ref: the law can do no more, the grasp is settled.
+  if (reopen_capped_ && dissimilarity > d_ref) return true;
   return std::abs(dissimilarity - d_ref) <=
          params_.converge_d_tolerance * std::max(std::abs(d_ref), 1e-12);
 }
@@ -249,15 +258,27 @@ ControlOutput WidthController::process(double stamp, const PointView& points) {
 
   if (params_.mode == GraspMode::kDeformable) {
     law_width_ = deformableWidth(params_, law_width_, d, sf);
+    if (d >= params_.d_min) contact_seen_ = true;
+    reopen_capped_ = false;
     // Anti-windup: while the fingers lag (hand latency, object resisting) the law must not run
     // away from them: closing by more than windup_margin, opening (the risky direction, a drop)
-    // by more than release_margin. Inactive while the fingers are within the margins.
+    // by more than release_margin. Inactive while the fingers are within the margins. Before
+    // contact a closing overshoot squeezes nothing, so free_windup_margin (if set) applies.
     if (std::isfinite(measured_width_)) {
-      if (params_.windup_margin > 0.0) {
-        law_width_ = std::max(law_width_, measured_width_ - params_.windup_margin);
-      }
+      const double margin = !contact_seen_ && params_.free_windup_margin > 0.0
+                                ? params_.free_windup_margin
+                                : params_.windup_margin;
+      if (margin > 0.0) law_width_ = std::max(law_width_, measured_width_ - margin);
       if (params_.release_margin > 0.0) {
         law_width_ = std::min(law_width_, measured_width_ + params_.release_margin);
+      }
+      // Re-opening while the arm lifts drops the object (hanging sag raises D too): after
+      // contact the law opens at most max_reopen above the narrowest width it reached.
+      if (contact_seen_) {
+        narrowest_since_contact_ = std::min(narrowest_since_contact_, measured_width_);
+        const double cap = narrowest_since_contact_ + params_.max_reopen;
+        reopen_capped_ = params_.max_reopen > 0.0 && law_width_ > cap;
+        if (reopen_capped_) law_width_ = cap;
       }
       law_width_ = clampWidth(params_, law_width_);
     }

@@ -69,6 +69,8 @@ TEST(Laws, PaperDefaults) {
   EXPECT_EQ(p.dead_band, 0.0);
   EXPECT_EQ(p.windup_margin, 0.0);
   EXPECT_EQ(p.release_margin, 0.0);
+  EXPECT_EQ(p.free_windup_margin, 0.0);
+  EXPECT_EQ(p.max_reopen, 0.0);
   EXPECT_NO_THROW(vc::validateParams(p));
 }
 
@@ -225,6 +227,54 @@ TEST(Controller, WindupMarginLimitsCommandBelowMeasuredWidth) {
   EXPECT_NEAR(c.process(1.1, view(scaledSquare(1.0))).width, 0.076 - 7e-6 * 75, 1e-12);
 }
 
+TEST(Controller, FreeWindupMarginAppliesUntilContact) {
+  vc::LawParams p;  // deformable, d_min = 10: contact once D >= 10
+  p.windup_margin = 0.002;
+  p.free_windup_margin = 0.006;
+  vc::WidthController c(p);
+  c.process(0.0, view(scaledSquare(1.0)));
+  c.setMeasuredWidth(0.078);
+  double stamp = 0.0;
+  double width = 0.0;
+  for (int i = 0; i < 20; ++i) width = c.process(stamp += 0.1, view(scaledSquare(1.0))).width;
+  EXPECT_FALSE(c.contactSeen());
+  EXPECT_NEAR(width, 0.072, 1e-12);  // D = 0: the free-space margin
+  const std::vector<double> squashed = {0, 0, 1, 0, 1, 0.4, 0, 0.4};
+  c.process(stamp += 0.1, view(squashed));
+  EXPECT_TRUE(c.contactSeen());
+  // D back to 0 (the object let go of its shape) keeps the contact margin: latched per grasp.
+  for (int i = 0; i < 30; ++i) width = c.process(stamp += 0.1, view(scaledSquare(1.0))).width;
+  EXPECT_TRUE(c.contactSeen());
+  EXPECT_NEAR(width, 0.076, 1e-12);
+  c.reset();
+  EXPECT_FALSE(c.contactSeen());
+}
+
+TEST(Controller, MaxReopenCapsOpeningAfterContact) {
+  vc::LawParams p;  // deformable, D >> D_ref: the paper's law opens every frame
+  p.max_reopen = 0.003;
+  p.w_initial = 0.05;
+  vc::WidthController c(p);
+  c.process(0.0, view(scaledSquare(1.0)));
+  const std::vector<double> squashed = {0, 0, 1, 0, 1, 0.4, 0, 0.4};
+  double stamp = 0.0;
+  double width = 0.0;
+  c.setMeasuredWidth(0.05);
+  vc::ControlOutput out;
+  for (int i = 0; i < 50; ++i) out = c.process(stamp += 0.1, view(squashed));
+  EXPECT_NEAR(out.width, 0.053, 1e-12);
+  EXPECT_TRUE(out.converged);  // pinned at the cap, s_f steady: nothing more to do
+  c.setMeasuredWidth(0.052);   // fingers opened: the narrowest stays 0.05
+  EXPECT_NEAR(c.process(stamp += 0.1, view(squashed)).width, 0.053, 1e-12);
+  c.setMeasuredWidth(0.048);  // closed further: the cap follows
+  EXPECT_NEAR(c.process(stamp += 0.1, view(squashed)).width, 0.051, 1e-12);
+  c.reset(0.05);  // a new grasp forgets the narrowest width
+  c.process(stamp += 0.1, view(scaledSquare(1.0)));
+  c.setMeasuredWidth(0.07);
+  for (int i = 0; i < 10; ++i) width = c.process(stamp += 0.1, view(squashed)).width;
+  EXPECT_GT(width, 0.06);
+}
+
 TEST(Controller, ReleaseMarginLimitsCommandAboveMeasuredWidth) {
   vc::LawParams p;  // deformable, D_ref = 75: a large D opens the law
   p.release_margin = 0.002;
@@ -333,6 +383,8 @@ TEST(Params, InvalidValuesNameTheParameter) {
       {"dead_band", 0.07},
       {"windup_margin", -0.001},
       {"release_margin", -0.001},
+      {"free_windup_margin", -0.001},
+      {"max_reopen", -0.001},
       {"min_visible_points", 2},
       {"converge_window", 1},
       {"converge_sf_tolerance", -1},

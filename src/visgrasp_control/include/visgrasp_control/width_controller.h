@@ -34,8 +34,12 @@ struct LawParams {
   double dead_band = 0.0;         // [m] output changes only by more than this; 0 = off
   double windup_margin = 0.0;     // [m] deformable: never below measured width - margin; 0 = off
   double release_margin = 0.0;    // [m] deformable: never above measured width + margin; 0 = off
-  int min_visible_points = 3;     // frames with fewer visible points are rejected
-  int converge_window = 15;       // [frames] window of the convergence test
+  // [m] deformable: windup_margin until contact (D >= d_min); 0 = off
+  double free_windup_margin = 0.0;
+  // [m] deformable, after contact: never above the narrowest measured width + this; 0 = off
+  double max_reopen = 0.0;
+  int min_visible_points = 3;            // frames with fewer visible points are rejected
+  int converge_window = 15;              // [frames] window of the convergence test
   double converge_sf_tolerance = 0.005;  // max - min of s_f over the window
   double converge_d_tolerance = 0.1;     // |D - D_ref| / D_ref (deformable)
 };
@@ -87,6 +91,7 @@ class WidthController {
   void setMeasuredWidth(double width) { measured_width_ = width; }
 
   bool hasInitial() const { return procrustes_.hasInitial(); }
+  bool contactSeen() const { return contact_seen_; }
   double width() const { return output_width_; }
   const Procrustes& procrustes() const { return procrustes_; }
 
@@ -99,6 +104,11 @@ class WidthController {
   double output_width_ = 0.0;
   double filtered_d_ = 0.0;
   double measured_width_ = std::numeric_limits<double>::quiet_NaN();
+  // D reached d_min since G0 (the fingers touch the object); narrowest measured width since.
+  bool contact_seen_ = false;
+  double narrowest_since_contact_ = std::numeric_limits<double>::infinity();
+  // This frame the law wanted to open past max_reopen.
+  bool reopen_capped_ = false;
   double last_stamp_ = 0.0;       // last valid frame (for dt)
   double last_seen_stamp_ = 0.0;  // last frame with a usable stamp (for ordering)
   bool have_stamp_ = false;

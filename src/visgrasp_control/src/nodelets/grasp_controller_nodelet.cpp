@@ -80,6 +80,8 @@ LawParams lawFromConfig(const Config& c, GraspMode mode) {
   p.dead_band = c.dead_band;
   p.windup_margin = c.windup_margin;
   p.release_margin = c.release_margin;
+  p.free_windup_margin = c.free_windup_margin;
+  p.max_reopen = c.max_reopen;
   p.min_visible_points = c.min_visible_points;
   p.converge_window = c.converge_window;
   p.converge_sf_tolerance = c.converge_sf_tolerance;

@@ -8,7 +8,7 @@ methods that shares a stack configuration runs in a child process with its own r
 
 usage (after sourcing the devel space, with the venv python):
   grasp_benchmark.py [--n 20] [--objects bottle,lettuce,...] [--methods visual,fixed_width,...]
-                     [--out results/bench]
+                     [--out results/bench] [--center]
 Writes OUT/grasp_benchmark.json and OUT/grasp_benchmark.md and prints the table.
 Success = the goal succeeded and the object was lifted and placed within tolerance.
 
@@ -86,6 +86,7 @@ def run_group(args) -> int:
     if args.fit_prior:
         return run_calibrations(args, runner)
     methods = [m for m in args.methods.split(",") if METHODS[m][0] == args.group]
+    rospy.set_param("/pick_and_place_server/center_on_object", bool(args.center))
     for method in methods:
         rospy.set_param("/pick_and_place_server/grasp_method", METHODS[method][1])
         for name in args.objects.split(","):
@@ -227,6 +228,8 @@ def launch_group(group: str, args, part: str) -> list[dict]:
         ]
         if args.fit_prior:
             child += ["--fit-prior", args.fit_prior]
+        if args.center:
+            child.append("--center")
         subprocess.run(child, env=env, check=False)
     finally:
         os.killpg(stack.pid, signal.SIGINT)
@@ -290,6 +293,9 @@ def main() -> int:
     parser.add_argument("--out", default=os.path.join(ROOT, "results", "bench"))
     parser.add_argument("--timeout", type=float, default=240.0)
     parser.add_argument("--fit-prior", default="", help="calibrate objects, write the prior here")
+    parser.add_argument(
+        "--center", action="store_true", help="centre the hand on the object seen (task option)"
+    )
     parser.add_argument("--group", default="", help=argparse.SUPPRESS)
     parser.add_argument("--part", default="", help=argparse.SUPPRESS)
     args = parser.parse_args()

@@ -7,6 +7,7 @@ names:
   equilibrium_pose: /equilibrium_pose
   grasp_state: /grasp_controller/state
   tracked_points: /perception/tracked_points
+  camera_info: /camera/camera_info         # K of the wrist camera (object centring)
   gripper_ns: /franka_gripper
   joint_states: /joint_states
   perception_start: /perception/start
@@ -30,6 +31,9 @@ grasp_heights: {bottle: 0.105, can: 0.08, lettuce: 0.025, mozzarella: 0.0215, cr
 tcp_offset: 0.105                         # used when robot_description lacks tcp_frame
 tcp_frame: panda_grasptarget
 approach_height: 0.08
+center_on_object: false                   # hand moved over the object seen from approach height
+                                          # (off: wrong for tall objects, see the README)
+max_center_offset: 0.04                   # [m] farther from pick_pose: object_not_detected
 grasp_lift_max: 0.04
 lift_height: 0.06
 place_clearance: 0.004
@@ -50,7 +54,8 @@ prior_path: ""                            # set by the launch files to config/dm
 
 speeds: {approach: 0.15, descend: 0.06, grasp_lift: 0.005, lift: 0.04, transport: 0.10,
          place: 0.04, retreat: 0.10}
-timeouts: {service: 5.0, stiffness: 30.0, gripper: 8.0, perception_start: 30.0, first_state: 3.0,
+timeouts: {service: 5.0, stiffness: 30.0, gripper: 8.0, perception_start: 30.0, locate: 3.0,
+           first_state: 3.0,
            state_stale: 1.5, tracks_lost: 0.5, converge: 6.0, settle: 4.0, total: 180.0}
 gripper: {open_width: 0.08, open_speed: 0.1, min_width: 0.0, max_width: 0.08}
 slip: {drop: 0.12, frames: 4}              # s_f fall = slip; a held soft ball sags ~7 %, a 1.5 cm slip ~13 %

@@ -38,6 +38,8 @@ class FakeWorld:
         # Scenario knobs.
         self.stiffness = StiffnessEstimate(True, "", 0.0005, "deformable")
         self.detect_ok = True
+        self.camera_known = True
+        self.object_shift_px = np.zeros(2)  # tracked points off the image centre (180, 180)
         self.gripper_fails = False
         self.hand_follows = True
         self.converge_after = 20  # frames of GRASPING before CONVERGED; None = never
@@ -141,6 +143,13 @@ class FakeWorld:
     def tracked_points(self):
         return self.points
 
+    def camera_model(self, frame_id):
+        # A camera at the hand origin looking along the hand z axis, principal point (180, 180).
+        if not self.camera_known or frame_id != "camera_optical_frame":
+            return None
+        k = np.array([[400.0, 0.0, 180.0], [0.0, 400.0, 180.0], [0.0, 0.0, 1.0]])
+        return k, self.hand.matrix()
+
     def estimate_stiffness(self, text):
         return self.stiffness
 
@@ -150,6 +159,7 @@ class FakeWorld:
     # ----- simulated controller, one call per camera frame -----
     def _frame(self):
         if not self.publish_states:
+            self._publish_points(1.0)  # perception runs, the controller is silent
             return
         scaling, valid, status, fault = 1.0, 4, "ok", ""
         if self.controller_phase != PHASE_IDLE and self.tracking:
@@ -169,9 +179,7 @@ class FakeWorld:
             scaling = 0.8
         scaling -= self.scaling_wobble * (1 + math.sin(self.seq))
         self.seq += 1
-        if self.tracking:
-            square = np.array([[0.0, 0.0], [40.0, 0.0], [40.0, 40.0], [0.0, 40.0]])
-            self.points = TrackedFrame(self.seq, 1, 160 + scaling * square, np.array([True] * 4))
+        self._publish_points(scaling)
         self.state = GraspSnapshot(
             seq=self.seq,
             received=self.time,
@@ -187,3 +195,11 @@ class FakeWorld:
             status=status,
             fault=fault,
         )
+
+    def _publish_points(self, scaling):
+        if self.tracking:
+            square = np.array([[-20.0, -20.0], [20.0, -20.0], [20.0, 20.0], [-20.0, 20.0]])
+            pixels = 180 + self.object_shift_px + scaling * square
+            self.points = TrackedFrame(
+                self.seq, 1, pixels, np.array([True] * 4), "camera_optical_frame"
+            )

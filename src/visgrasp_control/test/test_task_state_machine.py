@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 from task_fakes import FakeWorld
 from visgrasp_task.calibration import CalibrationStore, StiffnessPrior
@@ -30,13 +31,14 @@ def make_task(world, tmp_path, prior=None, **overrides):
 
 def test_full_sequence_places_object(tmp_path):
     world = FakeWorld()
-    task, _ = make_task(world, tmp_path)
+    task, _ = make_task(world, tmp_path, center_on_object=True)
     result = task.run(Goal("Lettuce"))
     assert result.success, result.reason
     phases = [p for p, _ in result.phases]
     assert phases == [
         "open",
         "approach",
+        "locate",
         "descend",
         "mode",
         "detect",
@@ -107,12 +109,61 @@ def test_stiffness_failure_without_override(tmp_path):
 def test_object_not_detected_opens_and_retreats(tmp_path):
     world = FakeWorld()
     world.detect_ok = False
-    task, _ = make_task(world, tmp_path)
+    task, _ = make_task(world, tmp_path, center_on_object=True)
     result = task.run(Goal("unicorn"))
     assert not result.success and result.reason.startswith("object_not_detected")
     assert world.controller_calls[-1] == ("reset",)
     assert world.gripper_calls[-1][0] == pytest.approx(0.08)
-    assert world.hand.position[2] == pytest.approx(HAND_Z + 0.1)
+    # Not seen from the approach height: never descended, retreated from there.
+    assert min(c.position[2] for c in world.commands) == pytest.approx(HAND_Z + 0.1)
+    assert world.hand.position[2] == pytest.approx(HAND_Z + 0.2)
+
+
+def test_hand_is_centred_on_the_object_seen(tmp_path):
+    world = FakeWorld()
+    # The fake camera sits at the hand origin, 0.1 + 0.105 m above the grasp plane; f = 400 px:
+    # 40 px right and 20 px down are 20.5 mm along the camera x (world x) and 10.25 mm along the
+    # camera y (world -y, the hand points down).
+    world.object_shift_px = np.array([40.0, 20.0])
+    task, _ = make_task(world, tmp_path, center_on_object=True)
+    result = task.run(Goal("lettuce"))
+    assert result.success, result.reason
+    grasp = min(world.commands, key=lambda c: c.position[2])
+    assert grasp.position[0] == pytest.approx(PICK["position"][0] + 0.0205, abs=1e-9)
+    assert grasp.position[1] == pytest.approx(PICK["position"][1] - 0.01025, abs=1e-9)
+    assert grasp.position[2] == pytest.approx(HAND_Z)
+
+
+def test_object_far_from_pick_pose_is_refused(tmp_path):
+    world = FakeWorld()
+    world.object_shift_px = np.array([100.0, 0.0])  # 51 mm off
+    task, _ = make_task(world, tmp_path, center_on_object=True)
+    result = task.run(Goal("lettuce"))
+    assert not result.success
+    assert result.reason.startswith("object_not_detected: object seen 51 mm"), result.reason
+    assert not world.tracking
+    assert min(c.position[2] for c in world.commands) == pytest.approx(HAND_Z + 0.1)
+
+
+def test_unknown_camera_refuses_to_guess(tmp_path):
+    world = FakeWorld()
+    world.camera_known = False
+    task, _ = make_task(world, tmp_path, center_on_object=True)
+    result = task.run(Goal("lettuce"))
+    assert not result.success and "no camera model" in result.reason
+    assert not world.tracking
+
+
+def test_centring_off_grasps_at_the_pick_pose(tmp_path):
+    world = FakeWorld()
+    world.object_shift_px = np.array([40.0, 20.0])
+    world.camera_known = False
+    task, _ = make_task(world, tmp_path)  # center_on_object is off by default
+    result = task.run(Goal("lettuce"))
+    assert result.success, result.reason
+    grasp = min(world.commands, key=lambda c: c.position[2])
+    assert grasp.position[0] == pytest.approx(PICK["position"][0])
+    assert grasp.position[1] == pytest.approx(PICK["position"][1])
 
 
 def test_empty_prompt_is_rejected(tmp_path):

@@ -29,6 +29,7 @@ class Timeouts:
     stiffness: float = 30.0  # StiffNET may still be loading its encoder at the first goal
     gripper: float = 6.0  # one franka_gripper move (the real hand needs ~1 s per move)
     perception_start: float = 20.0
+    locate: float = 3.0  # first tracked points above the pick pose (object centring)
     first_state: float = 3.0  # first controller state after tracking started
     state_stale: float = 1.0  # no controller state for this long -> failure
     tracks_lost: float = 0.5  # fewer than min_points valid for this long -> failure
@@ -94,6 +95,12 @@ class TaskConfig:
     tcp_offset: float = 0.105
     tcp_frame: str = "panda_grasptarget"
     approach_height: float = 0.10  # [m] above the pick / place pose
+    # From the approach height the hand is moved over the object seen by the wrist camera (mean
+    # of the tracked points cast onto the grasp plane), up to max_center_offset from pick_pose.
+    # Off by default: the cast is wrong for tall objects seen obliquely (the visible top is far
+    # above the grasp plane).
+    center_on_object: bool = False
+    max_center_offset: float = 0.04  # [m]
     grasp_lift_max: float = 0.05  # longest slow lift while the law converges
     lift_height: float = 0.10  # above the pick pose after convergence
     place_clearance: float = 0.003  # release this much above the place pose
@@ -160,6 +167,9 @@ class TaskConfig:
         self.hand_orientation = list(Pose([0, 0, 0], self.hand_orientation).orientation)
         if self.lift_height < self.grasp_lift_max:
             raise ConfigError("lift_height must be at least grasp_lift_max")
+        offset = self.max_center_offset
+        if not (math.isfinite(offset) and 0 < offset < 0.5):
+            raise ConfigError(f"max_center_offset must be in (0, 0.5) m, got {offset}")
         if not (self.rate_hz > 0 and self.position_tolerance > 0):
             raise ConfigError("rate_hz and position_tolerance must be positive")
         if self.grasp_method not in GRASP_METHODS:

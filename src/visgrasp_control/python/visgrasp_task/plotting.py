@@ -14,6 +14,7 @@ from visgrasp_task.metrics import TrialRecord  # noqa: E402
 
 PHASE_COLOURS = {
     "approach": "#dddddd",
+    "locate": "#e8e2cc",
     "descend": "#cccccc",
     "detect": "#f6e7b4",
     "grasp": "#f9c98a",

@@ -11,7 +11,7 @@ import numpy as np
 import rospy
 import tf2_ros
 from geometry_msgs.msg import PoseStamped
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import CameraInfo, JointState
 from std_srvs.srv import Trigger
 
 from visgrasp_msgs.msg import (
@@ -67,6 +67,7 @@ class RosTaskIO:
         self._points: TrackedFrame | None = None
         self._points_seq = 0
         self._joint_positions: dict[str, float] = {}
+        self._camera_matrix: np.ndarray | None = None
         self.pose_pub = rospy.Publisher(
             names.get("equilibrium_pose", "/equilibrium_pose"), PoseStamped, queue_size=1
         )
@@ -81,6 +82,12 @@ class RosTaskIO:
             TrackedPoints,
             self._on_points,
             queue_size=5,
+        )
+        rospy.Subscriber(
+            names.get("camera_info", "/camera/camera_info"),
+            CameraInfo,
+            self._on_camera_info,
+            queue_size=1,
         )
         gripper_ns = names.get("gripper_ns", "/franka_gripper").rstrip("/")
         rospy.Subscriber(gripper_ns + "/joint_states", JointState, self._on_fingers, queue_size=5)
@@ -145,9 +152,24 @@ class RosTaskIO:
         if len(msg.visible) == count:
             visible = np.array(msg.visible, dtype=bool)
         visible &= np.all(np.isfinite(pixels), axis=1)
+        frame_id = msg.header.frame_id.lstrip("/")
         with self._lock:
             self._points_seq += 1
-            self._points = TrackedFrame(self._points_seq, msg.epoch, pixels, visible)
+            self._points = TrackedFrame(self._points_seq, msg.epoch, pixels, visible, frame_id)
+
+    def _on_camera_info(self, msg: CameraInfo) -> None:
+        k = np.array(msg.K, dtype=float).reshape(3, 3) if len(msg.K) == 9 else None
+        valid = k is not None and np.all(np.isfinite(k)) and k[0, 0] > 0 and k[1, 1] > 0
+        with self._lock:
+            self._camera_matrix = k if valid else None
+
+    def camera_model(self, frame_id: str) -> tuple[np.ndarray, np.ndarray] | None:
+        with self._lock:
+            k = self._camera_matrix
+        if k is None or not frame_id:
+            return None
+        camera = self._world_from(frame_id)
+        return None if camera is None else (k, camera)
 
     def tracked_points(self) -> TrackedFrame | None:
         with self._lock:
@@ -176,26 +198,27 @@ class RosTaskIO:
         return rospy.is_shutdown() or self.server.is_preempt_requested()
 
     def hand_pose(self) -> Pose | None:
+        world_from_hand = self._world_from(self.hand_frame)
+        return None if world_from_hand is None else Pose.from_matrix(world_from_hand)
+
+    def _world_from(self, frame: str) -> np.ndarray | None:
+        """Latest world <- frame transform (4x4) from the URDF and joint states, or tf."""
         if self.tree is not None:
             with self._lock:
                 positions = dict(self._joint_positions)
             try:
-                return Pose.from_matrix(
-                    self.tree.transform(self.world_frame, self.hand_frame, positions)
-                )
+                return self.tree.transform(self.world_frame, frame, positions)
             except (KinematicsError, ValueError):
                 return None
         try:
-            stamped = self.tf_buffer.lookup_transform(
-                self.world_frame, self.hand_frame, rospy.Time(0)
-            )
+            stamped = self.tf_buffer.lookup_transform(self.world_frame, frame, rospy.Time(0))
         except (
             tf2_ros.LookupException,
             tf2_ros.ConnectivityException,
             tf2_ros.ExtrapolationException,
         ):
             return None
-        return transform_to_pose(stamped.transform)
+        return transform_to_pose(stamped.transform).matrix()
 
     def command_pose(self, pose: Pose) -> None:
         msg = PoseStamped()

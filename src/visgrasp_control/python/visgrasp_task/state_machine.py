@@ -23,7 +23,7 @@ from visgrasp_task.calibration import (
     stabilised_value,
 )
 from visgrasp_task.config import TaskConfig
-from visgrasp_task.geometry import Pose, straight_line
+from visgrasp_task.geometry import Pose, pixel_ray_to_plane, straight_line
 
 # GraspState constants (visgrasp_msgs/GraspState).
 PHASE_IDLE, PHASE_WAITING, PHASE_GRASPING, PHASE_CONVERGED, PHASE_FAULT = range(5)
@@ -93,6 +93,7 @@ class TrackedFrame:
     epoch: int
     pixels: np.ndarray  # (N, 2)
     visible: np.ndarray  # (N,) bool
+    frame_id: str = ""  # optical frame of the image
 
 
 def spread(points: np.ndarray) -> float:
@@ -231,6 +232,8 @@ class TaskInterfaces(Protocol):
 
     def grasp_state(self) -> GraspSnapshot | None: ...
     def tracked_points(self) -> TrackedFrame | None: ...
+    # (3x3 K, 4x4 world <- optical frame) now; None when either is unknown.
+    def camera_model(self, frame_id: str) -> tuple[np.ndarray, np.ndarray] | None: ...
     def estimate_stiffness(self, text: str) -> StiffnessEstimate: ...
     def feedback(self, phase: str, state: GraspSnapshot | None) -> None: ...
 
@@ -510,6 +513,11 @@ class PickAndPlaceTask:
 
         self._enter("approach")
         self._move(pick.translated(dz=config.approach_height), config.speeds.approach)
+        footprint = config.pick_pose
+        if config.center_on_object:
+            footprint = self._locate_object(goal.prompt, footprint, height)
+            pick = self._hand_pose_for(footprint, height)
+            self._move(pick.translated(dz=config.approach_height), config.speeds.approach)
         self._enter("descend")
         self._move(pick, config.speeds.descend)
 
@@ -550,7 +558,7 @@ class PickAndPlaceTask:
             finally:
                 self._stop_controller(hold=True)
                 io.controller_set_d_min(None)
-            place = config.pick_pose  # calibration puts the object back
+            place = footprint  # calibration puts the object back
         else:
             self._grasp_while_lifting(mode, pick, monitor)
         slip_monitor = monitor.watch_slip
@@ -564,6 +572,55 @@ class PickAndPlaceTask:
                 watch.update(io.tracked_points())
 
         self._transport_and_place(place, pick, height, slip_monitor)
+
+    def _locate_object(self, prompt: str, footprint: Pose, height: float) -> Pose:
+        """Footprint under the object the wrist camera sees: the mean of the first tracked points
+        cast onto the grasp plane. Tracking is stopped again (the grasp detects afresh)."""
+        config, io = self.config, self.io
+        self._enter("locate")
+        before = io.tracked_points()
+        before_seq = before.seq if before is not None else -1
+        ok, message, _ = io.perception_start(prompt, config.timeouts.perception_start)
+        if not ok:
+            raise TaskFailure(R_NOT_DETECTED, message)
+        self._perception_active = True
+        try:
+            end = io.now() + config.timeouts.locate
+            while True:
+                self._check_interrupts()
+                frame = io.tracked_points()
+                if (
+                    frame is not None
+                    and frame.seq > before_seq
+                    and int(np.count_nonzero(frame.visible)) >= config.min_points
+                ):
+                    break
+                if io.now() > end:
+                    raise TaskFailure(R_NOT_DETECTED, "no tracked points to locate the object")
+                io.sleep(1.0 / config.rate_hz)
+            model = io.camera_model(frame.frame_id)
+            if model is None:
+                raise TaskFailure(
+                    R_NOT_DETECTED,
+                    f"cannot locate the object: no camera model (camera_info, tf of "
+                    f"'{frame.frame_id}')",
+                )
+            centre = frame.pixels[frame.visible].mean(axis=0)
+            plane_z = footprint.position[2] + height
+            point = pixel_ray_to_plane(centre, model[0], model[1], plane_z)
+        finally:
+            self._stop_perception()
+        if point is None or not np.all(np.isfinite(point)):
+            raise TaskFailure(R_NOT_DETECTED, "the object's viewing ray misses the grasp plane")
+        offset = point[:2] - footprint.position[:2]
+        distance = float(np.hypot(*offset))
+        if distance > config.max_center_offset:
+            raise TaskFailure(
+                R_NOT_DETECTED,
+                f"object seen {distance * 1000:.0f} mm from the pick pose "
+                f"(max_center_offset {config.max_center_offset * 1000:.0f} mm)",
+            )
+        return footprint.translated(dx=float(offset[0]), dy=float(offset[1]))
 
     def _grasp_while_lifting(self, mode: int, pick: Pose, monitor: GraspMonitor) -> None:
         """Deformable: dwell until squeezed; then the law runs while the arm lifts slowly."""

@@ -188,13 +188,13 @@ void WidthController::reset(double initial_width) {
   filtered_d_ = 0.0;
   contact_seen_ = false;
   narrowest_since_contact_ = std::numeric_limits<double>::infinity();
-  reopen_capped_ = false;
   have_stamp_ = false;
   sf_window_fill_ = 0;
   sf_window_next_ = 0;
 }
 
-bool WidthController::updateConvergence(double scaling_factor, double dissimilarity, double d_ref) {
+bool WidthController::updateConvergence(double scaling_factor, double dissimilarity, double d_ref,
+                                        bool reopen_capped) {
   const int size = static_cast<int>(sf_window_.size());
   sf_window_[sf_window_next_] = scaling_factor;
   sf_window_next_ = (sf_window_next_ + 1) % size;
@@ -204,7 +204,7 @@ bool WidthController::updateConvergence(double scaling_factor, double dissimilar
   if (*hi - *lo > params_.converge_sf_tolerance) return false;
   if (params_.mode == GraspMode::kRigid) return true;
   // Pinned at the re-open cap with D above D_ref: the law can do no more, the grasp is settled.
-  if (reopen_capped_ && dissimilarity > d_ref) return true;
+  if (reopen_capped && dissimilarity > d_ref) return true;
   return std::abs(dissimilarity - d_ref) <=
          params_.converge_d_tolerance * std::max(std::abs(d_ref), 1e-12);
 }
@@ -232,7 +232,7 @@ ControlOutput WidthController::process(double stamp, const PointView& points) {
     out.scaling_factor = 1.0;
     out.d_ref = referenceDissimilarity(params_, 1.0);
     out.used_points = points.count;
-    out.converged = updateConvergence(1.0, 0.0, out.d_ref);
+    out.converged = updateConvergence(1.0, 0.0, out.d_ref, false);
     return out;
   }
 
@@ -256,10 +256,10 @@ ControlOutput WidthController::process(double stamp, const PointView& points) {
   const double sf = signals.scaling_factor;
   const double d_ref = referenceDissimilarity(params_, sf);
 
+  bool reopen_capped = false;
   if (params_.mode == GraspMode::kDeformable) {
     law_width_ = deformableWidth(params_, law_width_, d, sf);
     if (d >= params_.d_min) contact_seen_ = true;
-    reopen_capped_ = false;
     // Anti-windup: while the fingers lag (hand latency, object resisting) the law must not run
     // away from them: closing by more than windup_margin, opening (the risky direction, a drop)
     // by more than release_margin. Inactive while the fingers are within the margins. Before
@@ -277,8 +277,8 @@ ControlOutput WidthController::process(double stamp, const PointView& points) {
       if (contact_seen_) {
         narrowest_since_contact_ = std::min(narrowest_since_contact_, measured_width_);
         const double cap = narrowest_since_contact_ + params_.max_reopen;
-        reopen_capped_ = params_.max_reopen > 0.0 && law_width_ > cap;
-        if (reopen_capped_) law_width_ = cap;
+        reopen_capped = params_.max_reopen > 0.0 && law_width_ > cap;
+        if (reopen_capped) law_width_ = cap;
       }
       law_width_ = clampWidth(params_, law_width_);
     }
@@ -301,7 +301,7 @@ ControlOutput WidthController::process(double stamp, const PointView& points) {
   out.d_ref = d_ref;
   out.width = output_width_;
   out.used_points = signals.used_points;
-  out.converged = updateConvergence(sf, d, d_ref);
+  out.converged = updateConvergence(sf, d, d_ref, reopen_capped);
   return out;
 }
 

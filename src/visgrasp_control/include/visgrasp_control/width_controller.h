@@ -96,7 +96,9 @@ class WidthController {
   const Procrustes& procrustes() const { return procrustes_; }
 
  private:
-  bool updateConvergence(double scaling_factor, double dissimilarity, double d_ref);
+  // reopen_capped: this frame the law wanted to open past max_reopen.
+  bool updateConvergence(double scaling_factor, double dissimilarity, double d_ref,
+                         bool reopen_capped);
 
   LawParams params_;
   Procrustes procrustes_;
@@ -107,8 +109,6 @@ class WidthController {
   // D reached d_min since G0 (the fingers touch the object); narrowest measured width since.
   bool contact_seen_ = false;
   double narrowest_since_contact_ = std::numeric_limits<double>::infinity();
-  // This frame the law wanted to open past max_reopen.
-  bool reopen_capped_ = false;
   double last_stamp_ = 0.0;       // last valid frame (for dt)
   double last_seen_stamp_ = 0.0;  // last frame with a usable stamp (for ordering)
   bool have_stamp_ = false;

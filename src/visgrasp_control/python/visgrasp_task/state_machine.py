@@ -584,20 +584,21 @@ class PickAndPlaceTask:
         if not ok:
             raise TaskFailure(R_NOT_DETECTED, message)
         self._perception_active = True
+        found: list[TrackedFrame] = []
+
+        def fresh_points(_state):
+            frame = io.tracked_points()
+            if frame is None or frame.seq <= before_seq:
+                return None
+            if int(np.count_nonzero(frame.visible)) < config.min_points:
+                return None
+            found.append(frame)
+            return MONITOR_DONE
+
         try:
-            end = io.now() + config.timeouts.locate
-            while True:
-                self._check_interrupts()
-                frame = io.tracked_points()
-                if (
-                    frame is not None
-                    and frame.seq > before_seq
-                    and int(np.count_nonzero(frame.visible)) >= config.min_points
-                ):
-                    break
-                if io.now() > end:
-                    raise TaskFailure(R_NOT_DETECTED, "no tracked points to locate the object")
-                io.sleep(1.0 / config.rate_hz)
+            if self._hold_for(config.timeouts.locate, fresh_points) != MONITOR_DONE:
+                raise TaskFailure(R_NOT_DETECTED, "no tracked points to locate the object")
+            frame = found[-1]
             model = io.camera_model(frame.frame_id)
             if model is None:
                 raise TaskFailure(

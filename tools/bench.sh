@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Runs every benchmark script (src/*/bench/*.sh, tests/bench/*.sh). Benchmarks print figures and
-# never fail on timing; a script that crashes is reported and makes this exit non-zero.
+# Runs every benchmark script (src/*/bench/*.sh) and tests/bench/locate_accuracy.py. Benchmarks
+# print figures and never fail on timing; a script that crashes is reported and makes this exit
+# non-zero.
 set -uo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 devel=$root/${2:-devel}
@@ -16,4 +17,6 @@ for script in "$root"/src/*/bench/*.sh; do
   echo "=== ${script#"$root"/}"
   bash "$script" || { echo "benchmark script failed: $script"; status=1; }
 done
+echo "=== tests/bench/locate_accuracy.py"
+python3 "$root/tests/bench/locate_accuracy.py" || { echo "benchmark failed: locate_accuracy"; status=1; }
 exit $status

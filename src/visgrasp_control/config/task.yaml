@@ -32,8 +32,10 @@ tcp_offset: 0.105                         # used when robot_description lacks tc
 tcp_frame: panda_grasptarget
 approach_height: 0.08
 center_on_object: false                   # hand moved over the object seen from approach height
-                                          # (off: wrong for tall objects, see the README)
+                                          # (tracked points triangulated from two views)
 max_center_offset: 0.04                   # [m] farther from pick_pose: object_not_detected
+locate_baseline: 0.04                     # [m] hand moved along world x between the two views
+locate_min_parallax: 0.02                 # [rad] rays meeting at less give no depth
 grasp_lift_max: 0.04
 lift_height: 0.06
 place_clearance: 0.004

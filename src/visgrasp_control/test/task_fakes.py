@@ -39,7 +39,11 @@ class FakeWorld:
         self.stiffness = StiffnessEstimate(True, "", 0.0005, "deformable")
         self.detect_ok = True
         self.camera_known = True
-        self.object_shift_px = np.zeros(2)  # tracked points off the image centre (180, 180)
+        # World points projected through the fake camera while tracking with the controller idle
+        # (locating the object); otherwise, or when None, a square around the image centre
+        # (180, 180) scaled by s_f.
+        self.object_points: np.ndarray | None = None
+        self.epoch = 1
         self.gripper_fails = False
         self.hand_follows = True
         self.converge_after = 20  # frames of GRASPING before CONVERGED; None = never
@@ -143,12 +147,13 @@ class FakeWorld:
     def tracked_points(self):
         return self.points
 
+    CAMERA_MATRIX = np.array([[400.0, 0.0, 180.0], [0.0, 400.0, 180.0], [0.0, 0.0, 1.0]])
+
     def camera_model(self, frame_id):
         # A camera at the hand origin looking along the hand z axis, principal point (180, 180).
         if not self.camera_known or frame_id != "camera_optical_frame":
             return None
-        k = np.array([[400.0, 0.0, 180.0], [0.0, 400.0, 180.0], [0.0, 0.0, 1.0]])
-        return k, self.hand.matrix()
+        return self.CAMERA_MATRIX, self.hand.matrix()
 
     def estimate_stiffness(self, text):
         return self.stiffness
@@ -197,9 +202,15 @@ class FakeWorld:
         )
 
     def _publish_points(self, scaling):
-        if self.tracking:
+        if not self.tracking:
+            return
+        if self.object_points is None or self.controller_phase != PHASE_IDLE:
             square = np.array([[-20.0, -20.0], [20.0, -20.0], [20.0, 20.0], [-20.0, 20.0]])
-            pixels = 180 + self.object_shift_px + scaling * square
-            self.points = TrackedFrame(
-                self.seq, 1, pixels, np.array([True] * 4), "camera_optical_frame"
-            )
+            pixels, visible = 180 + scaling * square, np.ones(4, dtype=bool)
+        else:
+            camera = np.linalg.inv(self.hand.matrix())
+            local = self.object_points @ camera[:3, :3].T + camera[:3, 3]
+            image = local @ self.CAMERA_MATRIX.T
+            visible = local[:, 2] > 0
+            pixels = image[:, :2] / np.where(visible, image[:, 2], 1.0)[:, None]
+        self.points = TrackedFrame(self.seq, self.epoch, pixels, visible, "camera_optical_frame")

@@ -12,9 +12,10 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "python"))
 from visgrasp_task.geometry import (  # noqa: E402
     Pose,
     matrix_to_quaternion,
-    pixel_ray_to_plane,
+    pixel_ray,
     quaternion_to_matrix,
     straight_line,
+    triangulate_rays,
 )
 from visgrasp_task.kinematics import KinematicsError, UrdfTree  # noqa: E402
 
@@ -61,14 +62,51 @@ def test_straight_line_speed_and_end():
         straight_line(start, goal, speed=0.0, rate_hz=50)
 
 
-def test_pixel_ray_to_plane():
-    k = np.array([[500.0, 0, 320], [0, 500, 240], [0, 0, 1]])
+def looking_down_from(position):
     camera = np.eye(4)
     camera[:3, :3] = quaternion_to_matrix([1, 0, 0, 0])  # optical z pointing down
-    camera[:3, 3] = [0.5, 0.0, 0.5]
-    point = pixel_ray_to_plane([320 + 50, 240], k, camera, 0.0)
-    assert np.allclose(point, [0.5 + 0.05, 0.0, 0.0])
-    assert pixel_ray_to_plane([320, 240], k, camera, 1.0) is None  # behind the camera
+    camera[:3, 3] = position
+    return camera
+
+
+K = np.array([[500.0, 0, 320], [0, 500, 240], [0, 0, 1]])
+
+
+def project(point, camera):
+    local = np.linalg.inv(camera) @ np.append(point, 1.0)
+    return (K @ local[:3])[:2] / local[2]
+
+
+def test_pixel_ray_points_through_the_pixel():
+    origin, direction = pixel_ray([320 + 50, 240], K, looking_down_from([0.5, 0.0, 0.5]))
+    assert np.allclose(origin, [0.5, 0.0, 0.5])
+    assert np.linalg.norm(direction) == pytest.approx(1.0)
+    assert np.allclose(direction / -direction[2], [0.1, 0.0, -1.0])  # 50 px / f = 0.1
+    with pytest.raises(ValueError, match="focal"):
+        pixel_ray([0, 0], np.zeros((3, 3)), np.eye(4))
+    with pytest.raises(ValueError, match="pixel"):
+        pixel_ray([np.nan, 0], K, np.eye(4))
+    with pytest.raises(ValueError, match="4x4"):
+        pixel_ray([0, 0], K, np.full((4, 4), np.nan))
+
+
+def test_triangulation_recovers_a_point_seen_from_two_poses():
+    point = np.array([0.52, -0.01, 0.15])
+    cameras = [looking_down_from([0.5, 0.0, 0.4]), looking_down_from([0.54, 0.0, 0.4])]
+    rays = [pixel_ray(project(point, camera), K, camera) for camera in cameras]
+    assert np.allclose(triangulate_rays(*rays[0], *rays[1], min_angle=0.02), point)
+    # One pixel of tracking error moves it by millimetres, not centimetres, at this baseline.
+    noisy = pixel_ray(project(point, cameras[1]) + [1.0, 0.0], K, cameras[1])
+    error = triangulate_rays(*rays[0], *noisy, min_angle=0.02) - point
+    assert np.linalg.norm(error[:2]) < 0.002 and abs(error[2]) < 0.015
+
+
+def test_triangulation_refuses_parallel_rays_and_points_behind():
+    down = np.array([0.0, 0.0, -1.0])
+    assert triangulate_rays([0, 0, 1], down, [0.04, 0, 1], down, min_angle=0.02) is None
+    tilted = np.array([0.1, 0.0, -1.0]) / np.linalg.norm([0.1, 0.0, -1.0])
+    # Rays that meet only behind the cameras (above them).
+    assert triangulate_rays([0, 0, 1], tilted, [0.2, 0, 1], -tilted * [-1, 1, 1], 0.02) is None
 
 
 def test_urdf_chain_and_mimic():

@@ -1,19 +1,23 @@
 """Pick-and-place sequencing, failure paths and calibration against a fake world."""
 
 import json
+import os
 
 import numpy as np
 import pytest
+import yaml
 from task_fakes import FakeWorld
 from visgrasp_task.calibration import CalibrationStore, StiffnessPrior
-from visgrasp_task.config import ConfigError, config_from_dict
+from visgrasp_task.config import ConfigError, config_from_dict, config_from_node_params
 from visgrasp_task.geometry import Pose
 from visgrasp_task.state_machine import (
     MODE_DEFORMABLE,
     MODE_RIGID,
     Goal,
     PickAndPlaceTask,
+    ScalingWatch,
     StiffnessEstimate,
+    TrackedFrame,
 )
 
 PICK = {"position": [0.5, 0.0, 0.0]}
@@ -31,6 +35,7 @@ def make_task(world, tmp_path, prior=None, **overrides):
 
 def test_full_sequence_places_object(tmp_path):
     world = FakeWorld()
+    world.object_points = ring(PICK["position"], 0.015, 0.05)
     task, _ = make_task(world, tmp_path, center_on_object=True)
     result = task.run(Goal("Lettuce"))
     assert result.success, result.reason
@@ -119,24 +124,42 @@ def test_object_not_detected_opens_and_retreats(tmp_path):
     assert world.hand.position[2] == pytest.approx(HAND_Z + 0.2)
 
 
+def ring(centre, radius, z, count=4):
+    angles = np.linspace(0.0, 2 * np.pi, count, endpoint=False)
+    return np.column_stack(
+        [
+            centre[0] + radius * np.cos(angles),
+            centre[1] + radius * np.sin(angles),
+            np.full(count, z),
+        ]
+    )
+
+
 def test_hand_is_centred_on_the_object_seen(tmp_path):
     world = FakeWorld()
-    # The fake camera sits at the hand origin, 0.1 + 0.105 m above the grasp plane; f = 400 px:
-    # 40 px right and 20 px down are 20.5 mm along the camera x (world x) and 10.25 mm along the
-    # camera y (world -y, the hand points down).
-    world.object_shift_px = np.array([40.0, 20.0])
+    # The top of a tall object 20 mm along x and -10 mm along y from the pick pose, 0.15 m above
+    # the table: its points seen from two hand poses are triangulated. (Cast onto the grasp plane
+    # from one view they would land 2.2 x farther from the camera axis.)
+    # Two more points on the rim at 30 and 60 deg would pull their median off the axis; a point
+    # tracked below the table (on the background) is dropped.
+    rim = [[0.52 + 0.013, -0.01 + 0.0075, 0.15], [0.52 + 0.0075, -0.01 + 0.013, 0.15]]
+    world.object_points = np.vstack([ring([0.52, -0.01], 0.015, 0.15), rim, [[0.6, 0.1, -0.05]]])
     task, _ = make_task(world, tmp_path, center_on_object=True)
     result = task.run(Goal("lettuce"))
     assert result.success, result.reason
+    assert "locate" in [phase for phase, _ in result.phases]
     grasp = min(world.commands, key=lambda c: c.position[2])
-    assert grasp.position[0] == pytest.approx(PICK["position"][0] + 0.0205, abs=1e-9)
-    assert grasp.position[1] == pytest.approx(PICK["position"][1] - 0.01025, abs=1e-9)
+    assert grasp.position[0] == pytest.approx(0.52, abs=1e-6)
+    assert grasp.position[1] == pytest.approx(-0.01, abs=1e-6)
     assert grasp.position[2] == pytest.approx(HAND_Z)
+    assert np.allclose(result.located_point, [0.52, -0.01, 0.15]) and result.located_points == 6
+    # The second view: the hand moved locate_baseline (0.04 m) along x at the approach height.
+    assert max(c.position[0] for c in world.commands) == pytest.approx(0.54)
 
 
 def test_object_far_from_pick_pose_is_refused(tmp_path):
     world = FakeWorld()
-    world.object_shift_px = np.array([100.0, 0.0])  # 51 mm off
+    world.object_points = ring([0.551, 0.0], 0.01, 0.04)
     task, _ = make_task(world, tmp_path, center_on_object=True)
     result = task.run(Goal("lettuce"))
     assert not result.success
@@ -145,9 +168,33 @@ def test_object_far_from_pick_pose_is_refused(tmp_path):
     assert min(c.position[2] for c in world.commands) == pytest.approx(HAND_Z + 0.1)
 
 
+def test_points_without_parallax_are_not_triangulated(tmp_path):
+    world = FakeWorld()  # the default points stay put in the image whatever the hand does
+    task, _ = make_task(world, tmp_path, center_on_object=True)
+    result = task.run(Goal("lettuce"))
+    assert not result.success
+    assert "only 0 tracked points triangulated" in result.reason, result.reason
+    assert not world.tracking
+
+
+def test_tracking_restarted_between_views_is_refused(tmp_path):
+    class RestartingWorld(FakeWorld):
+        def command_pose(self, pose):
+            if self.tracking and pose.position[0] > self.hand.position[0] + 1e-9:
+                self.epoch = 2  # perception re-detected while the hand moved
+            super().command_pose(pose)
+
+    world = RestartingWorld()
+    world.object_points = ring([0.5, 0.0], 0.015, 0.05)
+    task, _ = make_task(world, tmp_path, center_on_object=True)
+    result = task.run(Goal("lettuce"))
+    assert not result.success and "tracking restarted" in result.reason, result.reason
+
+
 def test_unknown_camera_refuses_to_guess(tmp_path):
     world = FakeWorld()
     world.camera_known = False
+    world.object_points = ring([0.5, 0.0], 0.015, 0.05)
     task, _ = make_task(world, tmp_path, center_on_object=True)
     result = task.run(Goal("lettuce"))
     assert not result.success and "no camera model" in result.reason
@@ -156,7 +203,7 @@ def test_unknown_camera_refuses_to_guess(tmp_path):
 
 def test_centring_off_grasps_at_the_pick_pose(tmp_path):
     world = FakeWorld()
-    world.object_shift_px = np.array([40.0, 20.0])
+    world.object_points = ring([0.52, -0.01], 0.015, 0.05)
     world.camera_known = False
     task, _ = make_task(world, tmp_path)  # center_on_object is off by default
     result = task.run(Goal("lettuce"))
@@ -428,3 +475,25 @@ def test_baseline_cannot_calibrate(tmp_path):
     world = FakeWorld()
     task, _ = make_task(world, tmp_path, grasp_method="force")
     assert task.run(Goal("lettuce", calibrate=True)).reason.startswith("invalid_goal")
+
+
+def test_slip_watch_skips_frames_with_another_point_count():
+    watch = ScalingWatch(config_from_dict({}))
+    square = np.array([[0.0, 0.0], [40.0, 0.0], [40.0, 40.0], [0.0, 40.0]])
+    watch.update(TrackedFrame(1, 1, square, np.ones(4, dtype=bool)))
+    watch.update(TrackedFrame(2, 1, square[:3] * 0.5, np.ones(3, dtype=bool)))  # malformed
+    assert np.isnan(watch.last_scaling)
+    watch.update(TrackedFrame(3, 1, square * 0.95, np.ones(4, dtype=bool)))
+    assert watch.last_scaling == pytest.approx(0.95)
+
+
+def test_shipped_task_yaml_is_a_valid_config():
+    path = os.path.join(os.path.dirname(__file__), "..", "config", "task.yaml")
+    with open(path) as handle:
+        params = yaml.safe_load(handle)
+    config = config_from_node_params(params)
+    assert config.locate_baseline == pytest.approx(params["locate_baseline"])
+    assert config.center_on_object is False
+    params["locate_min_parallax"] = 0.0
+    with pytest.raises(ConfigError, match="locate_min_parallax"):
+        config_from_node_params(params)

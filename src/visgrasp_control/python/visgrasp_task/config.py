@@ -95,12 +95,13 @@ class TaskConfig:
     tcp_offset: float = 0.105
     tcp_frame: str = "panda_grasptarget"
     approach_height: float = 0.10  # [m] above the pick / place pose
-    # From the approach height the hand is moved over the object seen by the wrist camera (mean
-    # of the tracked points cast onto the grasp plane), up to max_center_offset from pick_pose.
-    # Off by default: the cast is wrong for tall objects seen obliquely (the visible top is far
-    # above the grasp plane).
+    # From the approach height the hand is moved over the object seen by the wrist camera: the
+    # tracked points are triangulated from two views locate_baseline apart (along world x) and
+    # the middle of their footprint is used, up to max_center_offset from pick_pose.
     center_on_object: bool = False
     max_center_offset: float = 0.04  # [m]
+    locate_baseline: float = 0.04  # [m] hand moved between the two views
+    locate_min_parallax: float = 0.02  # [rad] rays meeting at less give no depth
     grasp_lift_max: float = 0.05  # longest slow lift while the law converges
     lift_height: float = 0.10  # above the pick pose after convergence
     place_clearance: float = 0.003  # release this much above the place pose
@@ -167,9 +168,14 @@ class TaskConfig:
         self.hand_orientation = list(Pose([0, 0, 0], self.hand_orientation).orientation)
         if self.lift_height < self.grasp_lift_max:
             raise ConfigError("lift_height must be at least grasp_lift_max")
-        offset = self.max_center_offset
-        if not (math.isfinite(offset) and 0 < offset < 0.5):
-            raise ConfigError(f"max_center_offset must be in (0, 0.5) m, got {offset}")
+        for name in ("max_center_offset", "locate_baseline"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and 0 < value < 0.5):
+                raise ConfigError(f"{name} must be in (0, 0.5) m, got {value}")
+        if not (math.isfinite(self.locate_min_parallax) and 0 < self.locate_min_parallax < 1):
+            raise ConfigError(
+                f"locate_min_parallax must be in (0, 1) rad, got {self.locate_min_parallax}"
+            )
         if not (self.rate_hz > 0 and self.position_tolerance > 0):
             raise ConfigError("rate_hz and position_tolerance must be positive")
         if self.grasp_method not in GRASP_METHODS:
@@ -223,6 +229,15 @@ def _apply(target, values: dict, prefix: str) -> None:
                 setattr(target, key, type(current)(value))
             except (TypeError, ValueError) as error:
                 raise ConfigError(f"{prefix}{key}: {error}") from error
+
+
+# Keys of the node's parameters (config/task.yaml) that only the ROS wrapper reads.
+ROS_ONLY_KEYS = ("names", "world_frame", "hand_frame", "hand_pose_source", "action_name")
+
+
+def config_from_node_params(params: dict) -> TaskConfig:
+    """TaskConfig from the pick_and_place_server's parameters (config/task.yaml)."""
+    return config_from_dict({k: v for k, v in params.items() if k not in ROS_ONLY_KEYS})
 
 
 def config_from_dict(values: dict | None) -> TaskConfig:

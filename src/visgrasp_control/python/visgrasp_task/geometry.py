@@ -142,25 +142,64 @@ def straight_line(start: Pose, goal: Pose, speed: float, rate_hz: float) -> list
     return [interpolate(start, goal, (i + 1) / steps) for i in range(steps)]
 
 
-def pixel_ray_to_plane(
-    pixel_xy, camera_matrix: np.ndarray, camera_in_world: np.ndarray, plane_z: float
-) -> np.ndarray | None:
-    """Intersects the viewing ray of a pixel with the horizontal plane z = plane_z (world).
+def pixel_ray(pixel_xy, camera_matrix: np.ndarray, camera_in_world: np.ndarray):
+    """World viewing ray (origin, unit direction) of a pixel.
 
-    camera_matrix is the 3x3 K of an optical frame (z forward, x right, y down). Returns the world
-    point, or None when the ray is parallel to the plane or the plane lies behind the camera.
+    camera_matrix is the 3x3 K of an optical frame (z forward, x right, y down); camera_in_world
+    is the 4x4 world <- optical frame transform.
     """
     u, v = _as_vector(pixel_xy, 2, "pixel")
     k = np.asarray(camera_matrix, dtype=float)
     if k.shape != (3, 3) or abs(k[0, 0]) < 1e-9 or abs(k[1, 1]) < 1e-9:
         raise ValueError("camera matrix must be 3x3 with non-zero focal lengths")
+    transform = np.asarray(camera_in_world, dtype=float)
+    if transform.shape != (4, 4) or not np.all(np.isfinite(transform)):
+        raise ValueError("camera pose must be a finite 4x4 transform")
     direction_cam = np.array([(u - k[0, 2]) / k[0, 0], (v - k[1, 2]) / k[1, 1], 1.0])
-    rotation = camera_in_world[:3, :3]
-    origin = camera_in_world[:3, 3]
-    direction = rotation @ direction_cam
-    if abs(direction[2]) < 1e-9:
+    direction = transform[:3, :3] @ direction_cam
+    return transform[:3, 3].copy(), direction / np.linalg.norm(direction)
+
+
+def triangulate_rays(origin_a, direction_a, origin_b, direction_b, min_angle: float):
+    """Midpoint of the closest points of two viewing rays (unit directions).
+
+    None when the rays meet at less than min_angle [rad] (no depth from so little parallax) or
+    the point lies behind either camera.
+    """
+    origin_a, origin_b = np.asarray(origin_a, float), np.asarray(origin_b, float)
+    direction_a, direction_b = np.asarray(direction_a, float), np.asarray(direction_b, float)
+    cosine = float(np.clip(direction_a @ direction_b, -1.0, 1.0))
+    if math.acos(abs(cosine)) < min_angle:
         return None
-    t = (plane_z - origin[2]) / direction[2]
-    if t <= 0:
+    # Closest points origin_a + s * direction_a and origin_b + t * direction_b.
+    offset = origin_b - origin_a
+    denominator = 1.0 - cosine * cosine
+    s = (offset @ direction_a - cosine * (offset @ direction_b)) / denominator
+    t = (cosine * (offset @ direction_a) - offset @ direction_b) / denominator
+    if s <= 0 or t <= 0:
         return None
-    return origin + t * direction
+    return 0.5 * (origin_a + s * direction_a + origin_b + t * direction_b)
+
+
+def locate_from_two_views(first, second, min_parallax: float, z_range: tuple[float, float]):
+    """Object point from the same tracked points in two views.
+
+    first, second: (pixels (N, 2), visible (N,), camera_matrix, camera_in_world). Each point
+    seen in both is triangulated and kept when z_range[0] < z < z_range[1]. Returns (centre,
+    kept points (M, 3)); centre is the middle of their extent in x and y (the points sit near
+    the object's outline with boundary-weighted assignment, so this is nearer its axis than
+    their median) and their median z; None when no point is kept.
+    """
+    (pixels_a, visible_a, k_a, camera_a), (pixels_b, visible_b, k_b, camera_b) = first, second
+    points = []
+    for index in np.flatnonzero(np.asarray(visible_a) & np.asarray(visible_b)):
+        rays = pixel_ray(pixels_a[index], k_a, camera_a) + pixel_ray(pixels_b[index], k_b, camera_b)
+        point = triangulate_rays(*rays, min_parallax)
+        if point is not None and z_range[0] < point[2] < z_range[1]:
+            points.append(point)
+    points = np.array(points).reshape(-1, 3)
+    if len(points) == 0:
+        return None, points
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    centre[2] = np.median(points[:, 2])
+    return centre, points

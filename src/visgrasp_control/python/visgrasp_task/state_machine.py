@@ -23,7 +23,7 @@ from visgrasp_task.calibration import (
     stabilised_value,
 )
 from visgrasp_task.config import TaskConfig
-from visgrasp_task.geometry import Pose, pixel_ray_to_plane, straight_line
+from visgrasp_task.geometry import Pose, locate_from_two_views, straight_line
 
 # GraspState constants (visgrasp_msgs/GraspState).
 PHASE_IDLE, PHASE_WAITING, PHASE_GRASPING, PHASE_CONVERGED, PHASE_FAULT = range(5)
@@ -159,8 +159,10 @@ class ScalingWatch:
             if int(np.sum(frame.visible)) >= self.config.min_points:
                 self.reference = frame
             return
+        if frame.visible.shape != self.reference.visible.shape:
+            return  # not the reference's points (malformed message): no verdict this frame
         both = frame.visible & self.reference.visible
-        if len(both) != len(self.reference.visible) or int(np.sum(both)) < self.config.min_points:
+        if int(np.sum(both)) < self.config.min_points:
             return  # too few common points: no verdict this frame
         base = spread(self.reference.pixels[both])
         if not (base > 1e-6 and np.all(np.isfinite(frame.pixels[both]))):
@@ -206,6 +208,9 @@ class TaskResult:
     d_min: float = float("nan")
     reason_detail: str = ""
     phases: list[tuple[str, float]] = field(default_factory=list)
+    # center_on_object: median of the triangulated points (world) and how many there were.
+    located_point: tuple[float, float, float] | None = None
+    located_points: int = 0
 
 
 class TaskInterfaces(Protocol):
@@ -512,10 +517,11 @@ class PickAndPlaceTask:
         pick = self._hand_pose_for(config.pick_pose, height)
 
         self._enter("approach")
-        self._move(pick.translated(dz=config.approach_height), config.speeds.approach)
+        approach = pick.translated(dz=config.approach_height)
+        self._move(approach, config.speeds.approach)
         footprint = config.pick_pose
         if config.center_on_object:
-            footprint = self._locate_object(goal.prompt, footprint, height)
+            footprint = self._locate_object(goal.prompt, footprint, approach)
             pick = self._hand_pose_for(footprint, height)
             self._move(pick.translated(dz=config.approach_height), config.speeds.approach)
         self._enter("descend")
@@ -573,47 +579,43 @@ class PickAndPlaceTask:
 
         self._transport_and_place(place, pick, height, slip_monitor)
 
-    def _locate_object(self, prompt: str, footprint: Pose, height: float) -> Pose:
-        """Footprint under the object the wrist camera sees: the mean of the first tracked points
-        cast onto the grasp plane. Tracking is stopped again (the grasp detects afresh)."""
+    def _locate_object(self, prompt: str, footprint: Pose, approach: Pose) -> Pose:
+        """Footprint under the object the wrist camera sees from the approach height: the tracked
+        points are triangulated from two views, the second after moving the hand
+        locate_baseline along world x. Tracking is stopped again (the grasp detects afresh)."""
         config, io = self.config, self.io
         self._enter("locate")
-        before = io.tracked_points()
-        before_seq = before.seq if before is not None else -1
+        before_seq = self._points_seq()
         ok, message, _ = io.perception_start(prompt, config.timeouts.perception_start)
         if not ok:
             raise TaskFailure(R_NOT_DETECTED, message)
         self._perception_active = True
-        found: list[TrackedFrame] = []
-
-        def fresh_points(_state):
-            frame = io.tracked_points()
-            if frame is None or frame.seq <= before_seq:
-                return None
-            if int(np.count_nonzero(frame.visible)) < config.min_points:
-                return None
-            found.append(frame)
-            return MONITOR_DONE
-
         try:
-            if self._hold_for(config.timeouts.locate, fresh_points) != MONITOR_DONE:
-                raise TaskFailure(R_NOT_DETECTED, "no tracked points to locate the object")
-            frame = found[-1]
-            model = io.camera_model(frame.frame_id)
-            if model is None:
-                raise TaskFailure(
-                    R_NOT_DETECTED,
-                    f"cannot locate the object: no camera model (camera_info, tf of "
-                    f"'{frame.frame_id}')",
-                )
-            centre = frame.pixels[frame.visible].mean(axis=0)
-            plane_z = footprint.position[2] + height
-            point = pixel_ray_to_plane(centre, model[0], model[1], plane_z)
+            first, first_camera = self._located_view(before_seq)
+            self._move(approach.translated(dx=config.locate_baseline), config.speeds.approach)
+            self._hold_for(config.dwell_settle, lambda _state: None)  # the camera at rest
+            second, second_camera = self._located_view(self._points_seq())
         finally:
             self._stop_perception()
-        if point is None or not np.all(np.isfinite(point)):
-            raise TaskFailure(R_NOT_DETECTED, "the object's viewing ray misses the grasp plane")
-        offset = point[:2] - footprint.position[:2]
+        if second.epoch != first.epoch or second.visible.shape != first.visible.shape:
+            raise TaskFailure(R_NOT_DETECTED, "tracking restarted between the two locating views")
+        table_z = footprint.position[2] - config.position_tolerance
+        camera_z = min(first_camera[1][2, 3], second_camera[1][2, 3])
+        centre, points = locate_from_two_views(
+            (first.pixels, first.visible, *first_camera),
+            (second.pixels, second.visible, *second_camera),
+            config.locate_min_parallax,
+            (table_z, camera_z),
+        )
+        if len(points) < config.min_points:
+            raise TaskFailure(
+                R_NOT_DETECTED,
+                f"only {len(points)} tracked points triangulated between the table and the "
+                f"camera from the two views (min_points {config.min_points})",
+            )
+        self._result.located_point = tuple(float(v) for v in centre)
+        self._result.located_points = len(points)
+        offset = centre[:2] - footprint.position[:2]
         distance = float(np.hypot(*offset))
         if distance > config.max_center_offset:
             raise TaskFailure(
@@ -622,6 +624,36 @@ class PickAndPlaceTask:
                 f"(max_center_offset {config.max_center_offset * 1000:.0f} mm)",
             )
         return footprint.translated(dx=float(offset[0]), dy=float(offset[1]))
+
+    def _points_seq(self) -> int:
+        frame = self.io.tracked_points()
+        return frame.seq if frame is not None else -1
+
+    def _located_view(self, after_seq: int) -> tuple[TrackedFrame, tuple]:
+        """First tracked frame newer than after_seq with min_points visible, and its camera."""
+        config, io = self.config, self.io
+        found: list[TrackedFrame] = []
+
+        def fresh_points(_state):
+            frame = io.tracked_points()
+            if frame is None or frame.seq <= after_seq:
+                return None
+            if int(np.count_nonzero(frame.visible)) < config.min_points:
+                return None
+            found.append(frame)
+            return MONITOR_DONE
+
+        if self._hold_for(config.timeouts.locate, fresh_points) != MONITOR_DONE:
+            raise TaskFailure(R_NOT_DETECTED, "no tracked points to locate the object")
+        frame = found[-1]
+        model = io.camera_model(frame.frame_id)
+        if model is None:
+            raise TaskFailure(
+                R_NOT_DETECTED,
+                f"cannot locate the object: no camera model (camera_info, tf of "
+                f"'{frame.frame_id}')",
+            )
+        return frame, model
 
     def _grasp_while_lifting(self, mode: int, pick: Pose, monitor: GraspMonitor) -> None:
         """Deformable: dwell until squeezed; then the law runs while the arm lifts slowly."""

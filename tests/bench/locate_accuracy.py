@@ -27,7 +27,7 @@ from visgrasp_perception.factory import build_pipeline  # noqa: E402
 from visgrasp_sim.catalogue import Jitter  # noqa: E402
 from visgrasp_sim.world import World  # noqa: E402
 from visgrasp_task.config import config_from_node_params  # noqa: E402
-from visgrasp_task.geometry import Pose, locate_from_two_views  # noqa: E402
+from visgrasp_task.geometry import hand_pose_for_tcp, locate_from_two_views  # noqa: E402
 
 from visgrasp_perception.config import make_config  # noqa: E402
 
@@ -38,9 +38,8 @@ DEFAULT_CASES = "bottle:0:0,can:0:0,lettuce:0:0,mozzarella:0:0,bottle:18:1,mozza
 def locate(world, pipeline, config, name, seed, jitter):
     world.reset(name, seed=seed, jitter=Jitter(pose=jitter))
     truth = world.ground_truth().position
-    rotation = Pose([0, 0, 0], config.hand_orientation).matrix()[:3, :3]
-    tcp = np.array(config.pick_pose.position) + [0, 0, config.grasp_height_for(name)]
-    approach = tcp + [0, 0, config.approach_height] - rotation @ [0, 0, config.tcp_offset]
+    tcp = config.pick_pose.position + [0, 0, config.grasp_height_for(name) + config.approach_height]
+    approach = hand_pose_for_tcp(tcp, config.hand_orientation, config.tcp_offset).position
     world.set_hand_target(approach + [0, 0, 0.05], config.hand_orientation)
     world.step_for(1.5)  # from above, as the task comes
     world.set_hand_target(approach, config.hand_orientation)

@@ -130,6 +130,12 @@ def interpolate(start: Pose, goal: Pose, fraction: float) -> Pose:
     return Pose(position, slerp(start.orientation, goal.orientation, fraction))
 
 
+def hand_pose_for_tcp(tcp_position, orientation, tcp_offset: float) -> Pose:
+    """Hand pose whose grasp point (tcp_offset along the hand z axis) is at tcp_position."""
+    rotation = Pose([0, 0, 0], orientation).matrix()[:3, :3]
+    return Pose(np.asarray(tcp_position, float) - rotation @ [0.0, 0.0, tcp_offset], orientation)
+
+
 def straight_line(start: Pose, goal: Pose, speed: float, rate_hz: float) -> list[Pose]:
     """Waypoints from start (excluded) to goal (included) at speed [m/s], sampled at rate_hz."""
     if not (speed > 0 and math.isfinite(speed)):

@@ -23,7 +23,7 @@ from visgrasp_task.calibration import (
     stabilised_value,
 )
 from visgrasp_task.config import TaskConfig
-from visgrasp_task.geometry import Pose, locate_from_two_views, straight_line
+from visgrasp_task.geometry import Pose, hand_pose_for_tcp, locate_from_two_views, straight_line
 
 # GraspState constants (visgrasp_msgs/GraspState).
 PHASE_IDLE, PHASE_WAITING, PHASE_GRASPING, PHASE_CONVERGED, PHASE_FAULT = range(5)
@@ -208,7 +208,7 @@ class TaskResult:
     d_min: float = float("nan")
     reason_detail: str = ""
     phases: list[tuple[str, float]] = field(default_factory=list)
-    # center_on_object: median of the triangulated points (world) and how many there were.
+    # center_on_object: the located object point (world) and how many points gave it.
     located_point: tuple[float, float, float] | None = None
     located_points: int = 0
 
@@ -382,8 +382,7 @@ class PickAndPlaceTask:
     def _hand_pose_for(self, footprint: Pose, height: float) -> Pose:
         """Hand pose that puts the grasp point `height` above a table footprint."""
         tcp = footprint.position + [0.0, 0.0, height]
-        rotation = Pose([0, 0, 0], self._orientation).matrix()[:3, :3]
-        return Pose(tcp - rotation @ [0.0, 0.0, self.tcp_offset], self._orientation)
+        return hand_pose_for_tcp(tcp, self._orientation, self.tcp_offset)
 
     def _move(self, goal: Pose, speed: float, monitor: Monitor | None = None) -> str:
         """Streams equilibrium poses along a line; 'done' if the monitor ended it early."""

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # `make demo`: headless simulated pick-and-place of a bottle and a soft object.
 # usage: tools/demo.sh DEVEL_DIR [OBJECTS]   (OBJECTS default: bottle,lettuce)
+# With a screen (DISPLAY set) rviz opens too; DEMO_RVIZ=false keeps it closed.
 # Writes results/demo/summary.json, results/demo/<object>.png (paper figures from the
 # controller states), results/demo/plots/*.png (the same figures from the recorded rosbag, via
 # plot_run), results/demo/<object>_wrist.gif (annotated wrist camera) and results/demo/run.bag.
@@ -22,11 +23,11 @@ mkdir -p "$out"
 export ROS_HOME=${ROS_HOME:-$root/.ros_home}
 mkdir -p "$ROS_HOME"
 rm -rf "$out/summary.json" "$out/run.bag" "$out/calibration.json" "$out/plots" "$out"/*.png "$out"/*.gif
-echo "demo: picking and placing [$objects] in the simulator (headless; a few minutes on 2 cores)"
+echo "demo: picking and placing [$objects] in the simulator (a few minutes on 2 cores; rviz only with a screen)"
 port=$((11311 + RANDOM % 2000))
 set +e
 ROS_MASTER_URI="http://localhost:$port" roslaunch -p "$port" visgrasp_sim demo.launch \
-  objects:="$objects" out_dir:="$out" record_bag:="$out/run.bag" rviz:=false
+  objects:="$objects" out_dir:="$out" record_bag:="$out/run.bag" ${DEMO_RVIZ:+rviz:="$DEMO_RVIZ"}
 launch_rc=$?
 set -e
 if [ -f "$out/run.bag" ]; then

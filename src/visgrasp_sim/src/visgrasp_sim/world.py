@@ -351,11 +351,14 @@ class World:
         self._home = [float(v) for v in r["home_joints"]]
         if len(self._home) != len(ARM_JOINTS):
             raise ValueError(f"robot.home_joints needs {len(ARM_JOINTS)} values")
-        # Only the hand and fingers collide (cheaper, and the arm never brushes the table).
+        # Only the hand and fingers collide (cheaper, and the arm never brushes the table) and
+        # are drawn: pybullet draws a link without a visual by its collision mesh, and TinyRenderer
+        # skips a fully transparent one (the wrist camera never sees the arm).
         hand_links = {self._hand_idx, *self._finger_idx}
         for link in range(-1, p.getNumJoints(self.robot)):
             if link not in hand_links:
                 p.setCollisionFilterGroupMask(self.robot, link, 0, 0)
+                p.changeVisualShape(self.robot, link, rgbaColor=[0.0, 0.0, 0.0, 0.0])
         for link in self._finger_idx:
             p.changeDynamics(
                 self.robot, link, lateralFriction=float(self.config["fingers"]["friction"])

@@ -50,6 +50,8 @@ node:
   object_state_topic: /sim/object_state
   gt_points_topic: /sim/gt_points
   gt_mask_topic: /sim/gt_mask
+  object_marker_topic: /sim/object_marker   # visualization_msgs/Marker (rviz), when subscribed
+  object_marker_rate: 10.0                # [Hz] sim time
   world_frame: world
   joint_state_rate: 100.0                 # [Hz] sim time
   real_time_factor: 0.0                   # 0 = as fast as possible, 1 = pace to wall clock

@@ -14,6 +14,7 @@ from geometry_msgs.msg import PoseStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_srvs.srv import SetBool
+from visualization_msgs.msg import Marker
 
 from visgrasp_msgs.msg import (
     GraspAction,
@@ -61,6 +62,7 @@ class TestSimNode(unittest.TestCase):
         cls.joints = Latest("/joint_states", JointState)
         cls.fingers = Latest("/franka_gripper/joint_states", JointState)
         cls.clock = Latest("/clock", Clock)
+        cls.marker = Latest("/sim/object_marker", Marker)
         cls.pose_pub = rospy.Publisher("/equilibrium_pose", PoseStamped, queue_size=1)
         cls.move = actionlib.SimpleActionClient("/franka_gripper/move", MoveAction)
         cls.grasp = actionlib.SimpleActionClient("/franka_gripper/grasp", GraspAction)
@@ -105,6 +107,15 @@ class TestSimNode(unittest.TestCase):
         state = self.state.wait()
         self.assertEqual(state.name, "bottle")
         self.assertFalse(state.lifted)
+        marker = self.marker.wait()  # the bottle's mesh where the object state says it is
+        self.assertEqual((marker.type, marker.header.frame_id), (Marker.TRIANGLE_LIST, "world"))
+        corners = np.array([[p.x, p.y, p.z] for p in marker.points])
+        self.assertEqual(len(corners) % 3, 0)
+        self.assertGreater(len(corners), 150)
+        radial = np.linalg.norm(
+            corners[:, :2] - [state.pose.position.x, state.pose.position.y], axis=1
+        )
+        self.assertLess(radial.max(), 0.031)
 
     def test_2_actions(self):
         state, result = self.send(self.move, MoveGoal(width=0.1, speed=0.1))

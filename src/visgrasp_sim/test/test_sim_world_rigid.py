@@ -151,3 +151,19 @@ def test_tf_chain_and_robot_description(world):
     assert meshes and all(m.startswith("file:///") for m in meshes)
     # The camera looks down between the fingers at the object.
     assert world.camera_pose()[2, 2] < -0.5
+
+
+def test_object_surface_moves_with_the_body(world):
+    world.reset("bottle", initial_width=0.07)
+    vertices, faces = world.object_surface()
+    assert faces.ndim == 2 and faces.shape[1] == 3 and len(faces) > 50
+    assert faces.min() >= 0 and faces.max() < len(vertices)
+    start = world.ground_truth()
+    radial = np.linalg.norm(vertices[:, :2] - start.position[:2], axis=1)
+    assert radial.max() <= 0.03 + 1e-4  # the bottle's radius
+    assert vertices[:, 2].min() == pytest.approx(0.0, abs=0.003)  # standing on the table
+    _, held = squeeze_and_lift(world, "bottle", 0.05)
+    lifted, _ = world.object_surface()
+    rise = held.height_above_table - start.height_above_table
+    assert rise > 0.08
+    assert lifted[:, 2].min() == pytest.approx(rise, abs=0.003)

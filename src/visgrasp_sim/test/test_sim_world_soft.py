@@ -135,3 +135,14 @@ def test_soft_ball_left_alone_stays_put(world):
     world.step_for(1.5)
     drift = np.linalg.norm((world.object_pose()[0] - start)[:2])
     assert drift < 3e-4, f"soft ball drifted {1e3 * drift:.2f} mm on the table untouched"
+
+
+def test_object_surface_shows_the_squeeze(world):
+    world.reset(BALL, initial_width=0.066)
+    rest, faces = world.object_surface()
+    assert faces.shape[1] == 3 and faces.min() >= 0 and faces.max() < len(rest)
+    _, now = squeeze(world, 0.04)
+    squeezed, _ = world.object_surface()
+    ratio = np.ptp(squeezed[:, :2], axis=0) / np.ptp(rest[:, :2], axis=0)
+    assert ratio.min() < 0.9, ratio  # narrower across the fingers
+    assert np.all(np.isfinite(squeezed))

@@ -97,6 +97,9 @@ class ObjectAssets:
     tet_mesh: tetmesh.TetMesh | None = None
     surface_points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # rigid
     surface_nodes: np.ndarray = field(default_factory=lambda: np.zeros(0, int))  # soft
+    # Drawing mesh: rigid, vertices in the body frame; soft, faces index the tetra mesh's nodes.
+    mesh_vertices: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    mesh_faces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), int))
 
 
 def neohookean_parameters(youngs_modulus: float, poisson_ratio: float, mapping: dict):
@@ -246,7 +249,13 @@ def build_assets(spec: ObjectSpec, directory: str, gt_points: int = 24, seed: in
         rad = (0.45 + 0.5 * np.sqrt(rng.uniform(0, 1, n_top))) * r
         ang = rng.uniform(0, 2 * np.pi, n_top)
         top = np.column_stack([rad * np.cos(ang), rad * np.sin(ang), np.full(n_top, h / 2)])
-        return ObjectAssets(obj, png, surface_points=np.vstack([side, top]))
+        return ObjectAssets(
+            obj,
+            png,
+            surface_points=np.vstack([side, top]),
+            mesh_vertices=verts,
+            mesh_faces=faces,
+        )
     p = spec.params
     if spec.shape == "ellipsoid":
         mesh = tetmesh.ellipsoid(p["semi_axes"], p.get("cells", 4))
@@ -271,7 +280,7 @@ def build_assets(spec: ObjectSpec, directory: str, gt_points: int = 24, seed: in
     remap[used] = np.arange(len(used))
     tetmesh.write_obj(mesh.nodes[used], remap[faces], obj, tile=0.05, texture=png)
     nodes = farthest_point_sample(mesh.nodes, used, gt_points, rng)
-    return ObjectAssets(obj, png, vtk=vtk, tet_mesh=mesh, surface_nodes=nodes)
+    return ObjectAssets(obj, png, vtk=vtk, tet_mesh=mesh, surface_nodes=nodes, mesh_faces=faces)
 
 
 def farthest_point_sample(points, candidates, count, rng):

@@ -37,6 +37,8 @@ camera : groundtruth.PinholeCamera;  camera_pose() -> 4x4 world_from_optical
 ground_truth(frame=None) -> GroundTruth (object pose, height above table, lifted, compression,
     slip, in_contact, points_world (N, 3), points_cam (N, 3), pixels (N, 2), visible (N,),
     peak_squeeze and damaged: the squeeze window's upper edge, see objects.yaml damage_squeeze)
+object_surface() -> (vertices (N, 3) world, triangles (M, 3)): the object's mesh as it is now
+    (a soft body's deformed tetra-mesh boundary), for drawing
 joint_state() -> (names, positions, velocities) for the 7 arm + 2 finger joints
 link_transforms() -> [(parent, child, position, quat_xyzw)] for tf (world ... camera_optical_frame)
 robot_description() -> URDF text (same robot as simulated, camera links included)
@@ -638,6 +640,14 @@ class World:
             return np.asarray(nodes, float)[self.assets.surface_nodes]
         pos, quat = self._p.getBasePositionAndOrientation(self.object)
         return self.assets.surface_points @ quat_to_matrix(quat).T + np.asarray(pos)
+
+    def object_surface(self):
+        """(vertices (N, 3) in world, triangles (M, 3) indices) of the object as it is now."""
+        faces = self.assets.mesh_faces
+        if self.spec.soft:
+            return self._all_nodes(), faces
+        pos, quat = self._p.getBasePositionAndOrientation(self.object)
+        return self.assets.mesh_vertices @ quat_to_matrix(quat).T + np.asarray(pos), faces
 
     def _all_nodes(self):
         _, nodes = self._p.getMeshData(self.object, -1, flags=pybullet.MESH_DATA_SIMULATION_MESH)

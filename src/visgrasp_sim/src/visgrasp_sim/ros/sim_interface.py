@@ -11,8 +11,9 @@ import tf2_ros
 from geometry_msgs.msg import Point, PoseStamped, TransformStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
-from std_msgs.msg import Header
+from std_msgs.msg import ColorRGBA, Header
 from std_srvs.srv import SetBool, SetBoolResponse
+from visualization_msgs.msg import Marker
 
 from visgrasp_msgs.msg import SimObjectState, TrackedPoints
 from visgrasp_msgs.srv import ResetSim, ResetSimResponse, StepSim, StepSimResponse
@@ -56,6 +57,7 @@ class SimInterface:
         self.points_pub = rospy.Publisher(cfg["gt_points_topic"], TrackedPoints, queue_size=2)
         self.state_pub = rospy.Publisher(cfg["object_state_topic"], SimObjectState, queue_size=5)
         self.joint_pub = rospy.Publisher("/joint_states", JointState, queue_size=10)
+        self.marker_pub = rospy.Publisher(cfg["object_marker_topic"], Marker, queue_size=2)
         self.tf = tf2_ros.TransformBroadcaster()
         self.gripper = GripperActionInterface(self.world.gripper, ns="/franka_gripper")
         rospy.Subscriber(cfg["equilibrium_pose_topic"], PoseStamped, self._on_pose, queue_size=1)
@@ -64,6 +66,7 @@ class SimInterface:
         rospy.Service("/sim/step", StepSim, self._on_step)
         self._next_camera = self.world.time
         self._next_joints = self.world.time
+        self._next_marker = self.world.time
         self._last_clock = -1.0
         rospy.loginfo(
             "sim_node: %s, %s gripper timing, camera %dx%d @ %.0f Hz",
@@ -189,6 +192,10 @@ class SimInterface:
         if now + 1e-9 >= self._next_joints:
             self._next_joints = now + 1.0 / float(self.node_cfg["joint_state_rate"])
             self._publish_robot(now)
+        if now + 1e-9 >= self._next_marker:
+            self._next_marker = now + 1.0 / float(self.node_cfg["object_marker_rate"])
+            if self.marker_pub.get_num_connections():
+                self._publish_marker(now)
         if now + 1e-9 >= self._next_camera:
             self._next_camera += 1.0 / float(world.camera_config["rate"])
             if self._next_camera < now:
@@ -257,6 +264,21 @@ class SimInterface:
             pts.confidence.append(1.0 if vis else 0.0)
         self.points_pub.publish(pts)
         self._publish_state(gt, stamp)
+
+    def _publish_marker(self, now):
+        """The object's current mesh as a triangle list in the world frame (for rviz)."""
+        vertices, faces = self.world.object_surface()
+        corners = vertices[faces].reshape(-1, 3)
+        if not np.all(np.isfinite(corners)):
+            return  # _publish_state already warns about a blown-up simulation
+        base = self.world.spec.texture.get("base", [200, 200, 200])
+        marker = Marker(header=_header(stamp_of(now), self.frame), ns="sim_object", id=0)
+        marker.type, marker.action = Marker.TRIANGLE_LIST, Marker.ADD
+        marker.pose.orientation.w = 1.0
+        marker.scale.x = marker.scale.y = marker.scale.z = 1.0
+        marker.color = ColorRGBA(*(float(c) / 255.0 for c in base), 1.0)
+        marker.points = [Point(*xyz) for xyz in corners.tolist()]
+        self.marker_pub.publish(marker)
 
     def _publish_state(self, gt, stamp):
         state = SimObjectState(

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import random
 import signal
@@ -53,6 +54,9 @@ METHODS = {
 DEFAULT_OBJECTS = "bottle,can,lettuce,mozzarella,croissant,paper_towel_roll"
 JITTER = {"pose_jitter": 0.5, "size_jitter": 0.05, "friction_jitter": 0.1, "stiffness_jitter": 0.2}
 SOFT = {"lettuce", "mozzarella", "croissant", "paper_towel_roll"}
+# Heading of the pick pose [rad]: the croissant lies along world x, across which the task's hand
+# closes by default (its 10 cm length does not fit the 8 cm opening), so it is picked turned.
+PICK_YAW = {"croissant": math.pi / 2}
 
 
 def wait_for_sim_time(timeout: float) -> None:
@@ -105,7 +109,7 @@ def run_group(args) -> int:
                     )
                     continue
                 rospy.sleep(0.3)
-                outcome = runner.run(name, timeout=args.timeout)
+                outcome = runner.run(name, timeout=args.timeout, pick_yaw=PICK_YAW.get(name))
                 s = outcome.summary
                 row = {
                     "method": method,
@@ -148,7 +152,9 @@ def run_calibrations(args, runner) -> int:
                 print(f"bench: reset {name} failed: {message}", file=sys.stderr)
                 continue
             rospy.sleep(0.3)
-            outcome = runner.run(name, calibrate=True, timeout=args.timeout)
+            outcome = runner.run(
+                name, calibrate=True, timeout=args.timeout, pick_yaw=PICK_YAW.get(name)
+            )
             row = {
                 "object": name,
                 "trial": trial,

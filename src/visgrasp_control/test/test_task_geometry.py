@@ -16,6 +16,8 @@ from visgrasp_task.geometry import (  # noqa: E402
     quaternion_to_matrix,
     straight_line,
     triangulate_rays,
+    turned_about_vertical,
+    yaw_of,
 )
 from visgrasp_task.kinematics import KinematicsError, UrdfTree  # noqa: E402
 
@@ -135,3 +137,14 @@ def test_urdf_errors():
         UrdfTree("")
     with pytest.raises(KinematicsError):
         UrdfTree("<robot><joint")
+
+
+def test_heading_and_turn_about_the_vertical():
+    heading = [0.0, 0.0, math.sin(0.15), math.cos(0.15)]  # 0.3 rad about z
+    assert yaw_of(heading) == pytest.approx(0.3)
+    hand_down = [1.0, 0.0, 0.0, 0.0]  # 180 deg about x: no heading
+    assert yaw_of(hand_down) == pytest.approx(0.0)
+    turned = quaternion_to_matrix(turned_about_vertical(hand_down, math.pi / 2))
+    assert turned[:, 0] == pytest.approx([0.0, 1.0, 0.0], abs=1e-9)  # x axis now along world y
+    assert turned[:, 2] == pytest.approx([0.0, 0.0, -1.0], abs=1e-9)  # still pointing down
+    assert yaw_of(turned_about_vertical(hand_down, 2.0)) == pytest.approx(2.0)

@@ -9,7 +9,7 @@ import yaml
 from task_fakes import FakeWorld
 from visgrasp_task.calibration import CalibrationStore, StiffnessPrior
 from visgrasp_task.config import ConfigError, config_from_dict, config_from_node_params
-from visgrasp_task.geometry import Pose
+from visgrasp_task.geometry import Pose, quaternion_to_matrix
 from visgrasp_task.state_machine import (
     MODE_DEFORMABLE,
     MODE_RIGID,
@@ -425,6 +425,21 @@ def test_place_pose_from_goal(tmp_path):
     result = task.run(Goal("lettuce", place_pose=Pose([0.4, -0.2, 0.0], [0, 0, 0, 1])))
     assert result.success
     assert world.hand.position[:2].tolist() == pytest.approx([0.4, -0.2])
+
+
+def test_pick_pose_from_goal_turns_the_hand(tmp_path):
+    world = FakeWorld()
+    task, _ = make_task(world, tmp_path)
+    turned = Pose([0.45, 0.05, 0.0], [0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4)])
+    result = task.run(Goal("croissant", pick_pose=turned))
+    assert result.success, result.reason
+    at_pick = [c for c in world.commands if np.allclose(c.position[:2], [0.45, 0.05])]
+    grasp = min(at_pick, key=lambda c: c.position[2])
+    assert grasp.position[2] == pytest.approx(HAND_Z)
+    # The configured hand (x along world x, z down) turned a quarter turn about the vertical.
+    axes = quaternion_to_matrix(grasp.orientation)
+    assert axes[:, 0] == pytest.approx([0.0, 1.0, 0.0], abs=1e-6)
+    assert axes[:, 2] == pytest.approx([0.0, 0.0, -1.0], abs=1e-6)
 
 
 def test_config_errors():

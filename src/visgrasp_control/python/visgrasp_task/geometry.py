@@ -66,6 +66,18 @@ def rpy_to_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     return rz @ ry @ rx
 
 
+def yaw_of(orientation) -> float:
+    """Heading of a frame's x axis about the world z axis [rad]."""
+    rotation = quaternion_to_matrix(orientation)
+    return math.atan2(rotation[1, 0], rotation[0, 0])
+
+
+def turned_about_vertical(orientation, yaw: float) -> np.ndarray:
+    """The orientation rotated by yaw [rad] about the world z axis."""
+    turn = rpy_to_matrix(0.0, 0.0, yaw)
+    return matrix_to_quaternion(turn @ quaternion_to_matrix(orientation))
+
+
 def slerp(q0, q1, fraction: float) -> np.ndarray:
     q0 = normalize_quaternion(q0)
     q1 = normalize_quaternion(q1)

@@ -23,7 +23,14 @@ from visgrasp_task.calibration import (
     stabilised_value,
 )
 from visgrasp_task.config import TaskConfig
-from visgrasp_task.geometry import Pose, hand_pose_for_tcp, locate_from_two_views, straight_line
+from visgrasp_task.geometry import (
+    Pose,
+    hand_pose_for_tcp,
+    locate_from_two_views,
+    straight_line,
+    turned_about_vertical,
+    yaw_of,
+)
 
 # GraspState constants (visgrasp_msgs/GraspState).
 PHASE_IDLE, PHASE_WAITING, PHASE_GRASPING, PHASE_CONVERGED, PHASE_FAULT = range(5)
@@ -195,6 +202,7 @@ class Goal:
     place_pose: Pose | None = None
     mode_override: int = MODE_AUTO
     calibrate: bool = False
+    pick_pose: Pose | None = None  # None: config.pick_pose; its yaw turns the hand
 
 
 @dataclass
@@ -508,17 +516,17 @@ class PickAndPlaceTask:
         io.controller_reset()
         self._open_gripper()
         start = self._wait_hand_pose()
-        self._orientation = (
-            start.orientation if config.keep_start_orientation else config.hand_orientation
-        )
+        footprint = goal.pick_pose or config.pick_pose
+        base = start.orientation if config.keep_start_orientation else config.hand_orientation
+        # The pick pose's heading (yaw) turns the hand about the vertical (elongated objects).
+        self._orientation = turned_about_vertical(base, yaw_of(footprint.orientation))
         self._last_command = start
         height = config.grasp_height_for(object_text)
-        pick = self._hand_pose_for(config.pick_pose, height)
+        pick = self._hand_pose_for(footprint, height)
 
         self._enter("approach")
         approach = pick.translated(dz=config.approach_height)
         self._move(approach, config.speeds.approach)
-        footprint = config.pick_pose
         if config.center_on_object:
             footprint = self._locate_object(goal.prompt, footprint, approach)
             pick = self._hand_pose_for(footprint, height)

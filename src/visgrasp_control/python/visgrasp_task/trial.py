@@ -171,6 +171,7 @@ class TrialRunner:
         settle: float = 0.7,
         place_tolerance: float = 0.03,
         pick_xy: tuple[float, float] = (0.5, 0.0),
+        pick_yaw: float | None = None,
     ) -> TrialOutcome:
         goal = PickAndPlaceGoal()
         goal.prompt = prompt or object_name
@@ -179,6 +180,11 @@ class TrialRunner:
         goal.place_pose.header.frame_id = "world"
         goal.place_pose.pose.position.x, goal.place_pose.pose.position.y = place_xy
         goal.place_pose.pose.orientation.w = 1.0
+        if pick_yaw is not None:  # else the server's pick pose
+            goal.pick_pose.header.frame_id = "world"
+            goal.pick_pose.pose.position.x, goal.pick_pose.pose.position.y = pick_xy
+            goal.pick_pose.pose.orientation.z = math.sin(pick_yaw / 2.0)
+            goal.pick_pose.pose.orientation.w = math.cos(pick_yaw / 2.0)
         with self._lock:
             self._record = TrialRecord(object_name)
             self._frames = []

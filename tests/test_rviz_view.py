@@ -8,9 +8,9 @@ kept in results/rviz/demo_view.png for a person to look at.
 
 import os
 import shutil
-import signal
 import socket
 import subprocess
+import sys
 import time
 
 import numpy as np
@@ -23,6 +23,9 @@ Image = pytest.importorskip("PIL.Image")
 ImageGrab = pytest.importorskip("PIL.ImageGrab")
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
+sys.path.insert(0, os.path.join(ROOT, "src", "visgrasp_control", "python"))
+from visgrasp_task.demo_stack import launch_demo_stack, stop_process_group  # noqa: E402
+
 CONFIG = os.path.join(ROOT, "src", "visgrasp_control", "rviz", "visgrasp.rviz")
 SCREEN = (1400, 900)  # the config's Window Geometry
 # Screen regions (x0, y0, x1, y1) of the image panel and the 3D view in the config's layout.
@@ -83,16 +86,6 @@ def subscribed_topics(master, node):
     return {topic for topic, nodes in subscribers if node in nodes}
 
 
-def stop(process, timeout):
-    if process.poll() is None:
-        process.send_signal(signal.SIGINT)
-        try:
-            process.wait(timeout)
-        except subprocess.TimeoutExpired:
-            os.killpg(process.pid, signal.SIGKILL)
-            process.wait()
-
-
 def test_rviz_shows_the_demo_stack(tmp_path):
     try:
         rospkg.RosPack().get_path("visgrasp_sim")
@@ -112,11 +105,8 @@ def test_rviz_shows_the_demo_stack(tmp_path):
     launch = None
     try:
         with open(log_path, "w") as log:
-            launch = subprocess.Popen(
-                ["roslaunch", "-p", str(port), "visgrasp_sim", "demo.launch", "driver:=false",
-                 "rviz:=true", f"out_dir:={tmp_path}"],
-                env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
-            )  # fmt: skip
+            launch_args = ["driver:=false", "rviz:=true", f"out_dir:={tmp_path}"]
+            launch = launch_demo_stack(port, launch_args, log, env)
         master = rosgraph.Master("/test_rviz_view", master_uri=env["ROS_MASTER_URI"])
         wanted, missing, metrics, rgb = config_topics(), None, None, None
         deadline = time.monotonic() + DEADLINE_S
@@ -143,6 +133,6 @@ def test_rviz_shows_the_demo_stack(tmp_path):
         assert metrics is not None and view_ok(metrics), f"rviz view wrong: {metrics}"
     finally:
         if launch is not None:
-            stop(launch, 60)
+            stop_process_group(launch, 60)
         screen.terminate()
         screen.wait(10)

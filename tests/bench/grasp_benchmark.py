@@ -24,7 +24,6 @@ import json
 import math
 import os
 import random
-import signal
 import subprocess
 import sys
 import time
@@ -33,6 +32,7 @@ ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 sys.path.insert(0, os.path.join(ROOT, "src", "visgrasp_control", "python"))
 
 from visgrasp_task.calibration import atomic_write_json  # noqa: E402
+from visgrasp_task.demo_stack import launch_demo_stack, stop_process_group  # noqa: E402
 
 # method -> (stack group, launch args)
 GROUPS = {
@@ -196,23 +196,8 @@ def launch_group(group: str, args, part: str) -> list[dict]:
     port = 12000 + random.randint(0, 3000)
     env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{port}")
     log = open(os.path.join(args.out, f"launch_{group}.log"), "w")
-    stack = subprocess.Popen(
-        [
-            "roslaunch",
-            "-p",
-            str(port),
-            "visgrasp_sim",
-            "demo.launch",
-            "driver:=false",
-            "rviz:=false",
-            f"out_dir:={args.out}/{group}",
-            *GROUPS[group],
-        ],
-        env=env,
-        stdout=log,
-        stderr=subprocess.STDOUT,
-        start_new_session=True,
-    )
+    launch_args = ["driver:=false", "rviz:=false", f"out_dir:={args.out}/{group}", *GROUPS[group]]
+    stack = launch_demo_stack(port, launch_args, log, env)
     try:
         child = [
             sys.executable,
@@ -238,11 +223,7 @@ def launch_group(group: str, args, part: str) -> list[dict]:
             child.append("--center")
         subprocess.run(child, env=env, check=False)
     finally:
-        os.killpg(stack.pid, signal.SIGINT)
-        try:
-            stack.wait(30)
-        except subprocess.TimeoutExpired:
-            os.killpg(stack.pid, signal.SIGKILL)
+        stop_process_group(stack, 30)
         log.close()
     if not os.path.exists(part):
         return []

@@ -18,9 +18,13 @@ names:
   controller: /grasp_controller           # its dynamic_reconfigure server (calibration ramps d_min)
   stiffness: /stiffnet/estimate
 
-# Workspace (world frame, z = table top). pick_pose / place_pose: object footprint on the table.
+# World frame, z = table top. pick_pose / place_pose: object footprint on the table.
 pick_pose: {position: [0.5, 0.0, 0.0]}
 place_pose: {position: [0.5, 0.12, 0.0]}
+# Box (world frame) every grasp-point position stays in: a goal's pick / place footprint outside
+# ends it with invalid_goal before any motion; a hand target outside (approach, lift, transport,
+# retreat) with outside_workspace, the object held and the arm stopped. The Panda reaches ~0.85 m.
+workspace: {lower: [0.25, -0.35, -0.02], upper: [0.75, 0.35, 0.5]}
 hand_orientation: [0.7071068, 0.7071068, 0.0, 0.0]   # hand z down, fingers along world x (x y z w)
 # (fingers along world y: pinched soft balls rolled ~25 deg about the finger axis at lift-off in
 # the sim, along x ~4-10 deg; the tracked shape then changes although the object is held)

@@ -442,6 +442,39 @@ def test_pick_pose_from_goal_turns_the_hand(tmp_path):
     assert axes[:, 2] == pytest.approx([0.0, 0.0, -1.0], abs=1e-6)
 
 
+@pytest.mark.parametrize(
+    ("pick", "place", "expected"),
+    [
+        (None, Pose([1.5, 0.0, 0.0], [0, 0, 0, 1]), "place_pose outside the workspace (x 1.500 >"),
+        (Pose([0.5, -0.6, -0.3], [0, 0, 0, 1]), None, "pick_pose outside the workspace (y -0.600"),
+    ],
+)
+def test_goal_pose_outside_the_workspace_is_refused_before_any_motion(
+    tmp_path, pick, place, expected
+):
+    world = FakeWorld()
+    task, _ = make_task(world, tmp_path)
+    result = task.run(Goal("lettuce", place_pose=place, pick_pose=pick))
+    assert result.reason.startswith(f"invalid_goal: {expected}"), result.reason
+    assert world.commands == [] and world.gripper_calls == []
+
+
+def test_hand_target_outside_the_workspace_holds_and_stops(tmp_path):
+    # Approach at 0.04 + 0.08 m fits the box (top 0.13 m), the lift to 0.04 + 0.10 m does not.
+    world = FakeWorld()
+    box = {"lower": [0.25, -0.35, -0.02], "upper": [0.75, 0.35, 0.13]}
+    task, _ = make_task(world, tmp_path, workspace=box, approach_height=0.08)
+    result = task.run(Goal("lettuce"))
+    assert result.reason.startswith("outside_workspace: lift: hand target"), result.reason
+    # From the start pose (above the box) down into it, and never out of it again.
+    tcp_heights = [c.position[2] - 0.105 for c in world.commands]
+    entered = next(i for i, z in enumerate(tcp_heights) if z <= 0.13)
+    assert max(tcp_heights[entered:]) <= 0.13 + 1e-9
+    # Held: the only gripper command was the opening before the approach.
+    assert len(world.gripper_calls) == 1
+    assert world.controller_calls[-1][0] == "stop"
+
+
 def test_config_errors():
     with pytest.raises(ConfigError):
         config_from_dict({"speeds": {"lift": -1.0}})
@@ -453,6 +486,12 @@ def test_config_errors():
         config_from_dict({"pick_pose": {"position": [0.1, float("nan"), 0.2]}})
     with pytest.raises(ConfigError):
         config_from_dict({"min_points": 2})
+    with pytest.raises(ConfigError, match="below upper"):
+        config_from_dict({"workspace": {"lower": [0.2, 0.0, 0.0], "upper": [0.8, 0.0, 0.5]}})
+    with pytest.raises(ConfigError, match="three finite"):
+        config_from_dict({"workspace": {"upper": [0.8, 0.5]}})
+    with pytest.raises(ConfigError, match="pick_pose outside the workspace"):
+        config_from_dict({"pick_pose": {"position": [0.1, 0.0, 0.0]}})
 
 
 def test_corrupt_store_is_reported_and_replaced(tmp_path):

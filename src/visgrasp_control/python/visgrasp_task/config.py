@@ -74,6 +74,25 @@ class BaselineParams:
     hold_time: float = 0.5  # [s] after closing, before lifting
 
 
+@dataclass
+class Workspace:
+    """Box (world frame) every grasp-point position must stay in: pick and place footprints and
+    each hand target on the way (approach, descent, lift, transport, retreat)."""
+
+    lower: list = field(default_factory=lambda: [0.25, -0.35, -0.02])  # [m] x, y, z
+    upper: list = field(default_factory=lambda: [0.75, 0.35, 0.5])
+
+    def outside(self, position) -> str:
+        """'' when inside, else which coordinates are out, e.g. 'x 1.200 > 0.800'."""
+        problems = []
+        for axis, value, low, high in zip("xyz", position, self.lower, self.upper, strict=True):
+            if value < low:
+                problems.append(f"{axis} {value:.3f} < {low:.3f}")
+            elif value > high:
+                problems.append(f"{axis} {value:.3f} > {high:.3f}")
+        return ", ".join(problems)
+
+
 GRASP_METHODS = ("visual", "fixed_width", "force")
 
 
@@ -134,6 +153,7 @@ class TaskConfig:
     gripper: GripperLimits = field(default_factory=GripperLimits)
     slip: SlipDetection = field(default_factory=SlipDetection)
     calibration: CalibrationParams = field(default_factory=CalibrationParams)
+    workspace: Workspace = field(default_factory=Workspace)
 
     def grasp_height_for(self, object_text: str) -> float:
         return float(self.grasp_heights.get(object_text, self.grasp_height))
@@ -195,6 +215,15 @@ class TaskConfig:
             raise ConfigError("slip.drop must be in (0, 1)")
         if not (math.isfinite(self.default_d_min) and self.default_d_min > 0):
             raise ConfigError("default_d_min must be positive")
+        box = self.workspace
+        bounds = [*box.lower, *box.upper]
+        if len(box.lower) != 3 or len(box.upper) != 3 or not all(math.isfinite(v) for v in bounds):
+            raise ConfigError("workspace lower and upper must be three finite values each [m]")
+        if not all(low < high for low, high in zip(box.lower, box.upper, strict=True)):
+            raise ConfigError(f"workspace lower {box.lower} must be below upper {box.upper}")
+        for name in ("pick_pose", "place_pose"):
+            if problem := box.outside(getattr(self, name).position):
+                raise ConfigError(f"{name} outside the workspace ({problem})")
         cal = self.calibration
         if cal.window < 2 or not cal.max_relative_spread > 0:
             raise ConfigError("calibration window >= 2 and max_relative_spread > 0 required")

@@ -148,6 +148,11 @@ def hand_pose_for_tcp(tcp_position, orientation, tcp_offset: float) -> Pose:
     return Pose(np.asarray(tcp_position, float) - rotation @ [0.0, 0.0, tcp_offset], orientation)
 
 
+def tcp_of_hand(hand: Pose, tcp_offset: float) -> np.ndarray:
+    """Grasp-point position of a hand pose (the inverse of hand_pose_for_tcp)."""
+    return hand.position + hand.matrix()[:3, :3] @ [0.0, 0.0, tcp_offset]
+
+
 def straight_line(start: Pose, goal: Pose, speed: float, rate_hz: float) -> list[Pose]:
     """Waypoints from start (excluded) to goal (included) at speed [m/s], sampled at rate_hz."""
     if not (speed > 0 and math.isfinite(speed)):

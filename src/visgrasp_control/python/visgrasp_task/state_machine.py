@@ -28,6 +28,7 @@ from visgrasp_task.geometry import (
     hand_pose_for_tcp,
     locate_from_two_views,
     straight_line,
+    tcp_of_hand,
     turned_about_vertical,
     yaw_of,
 )
@@ -71,6 +72,7 @@ R_SLIP = "slip_detected"
 R_CALIBRATION = "calibration_failed"
 R_EMPTY = "empty_grasp"
 R_TIMEOUT = "task_timeout"
+R_WORKSPACE = "outside_workspace"
 
 
 @dataclass
@@ -394,6 +396,10 @@ class PickAndPlaceTask:
 
     def _move(self, goal: Pose, speed: float, monitor: Monitor | None = None) -> str:
         """Streams equilibrium poses along a line; 'done' if the monitor ended it early."""
+        if problem := self.config.workspace.outside(tcp_of_hand(goal, self.tcp_offset)):
+            # Held, arm stopped where it is: releasing could drop the object, retreating go out.
+            message = f"{self._phase}: hand target outside the workspace ({problem})"
+            raise TaskFailure(R_WORKSPACE, message, release=False)
         start = self.io.hand_pose() or self._last_command
         period = 1.0 / self.config.rate_hz
         for waypoint in straight_line(start, goal, speed, self.config.rate_hz):
@@ -511,6 +517,9 @@ class PickAndPlaceTask:
         if goal.mode_override not in (MODE_AUTO, MODE_DEFORMABLE, MODE_RIGID):
             raise TaskFailure(R_BAD_GOAL, f"unknown mode_override {goal.mode_override}", False)
         place = goal.place_pose or config.place_pose
+        for name, pose in (("pick_pose", goal.pick_pose), ("place_pose", goal.place_pose)):
+            if pose is not None and (problem := config.workspace.outside(pose.position)):
+                raise TaskFailure(R_BAD_GOAL, f"{name} outside the workspace ({problem})", False)
 
         self._enter("open")
         io.controller_reset()

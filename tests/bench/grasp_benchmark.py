@@ -127,6 +127,7 @@ def run_group(args) -> int:
                     "damaged": s["damaged"],
                     "max_slip_m": s["max_slip_m"],
                     "final_width_m": s["final_width_m"],
+                    "regrasps": s["regrasps"],
                     "frames": s["frames"],
                     "width_problems": len(outcome.width_problems),
                     "wall_s": round(outcome.wall_time, 1),
@@ -249,12 +250,13 @@ def table(rows: list[dict], methods: list[str], objects: list[str]) -> tuple[str
                     "peak_compression": max(comp) if comp else None,
                     "mean_compression": sum(comp) / len(comp) if comp else None,
                     "max_slip_m": max(slip) if slip else None,
+                    "regrasps": sum(r.get("regrasps", 0) for r in trials),
                 }
             )
     lines = [
         "| object | method | trials | success | peak compression | mean compression | "
-        "max slip [mm] | compression vs fixed_width |",
-        "|---|---|---|---|---|---|---|---|",
+        "max slip [mm] | re-grasps | compression vs fixed_width |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for s in stats:
         base = next(
@@ -267,7 +269,8 @@ def table(rows: list[dict], methods: list[str], objects: list[str]) -> tuple[str
         lines.append(
             f"| {s['object']} | {s['method']} | {s['trials']} | {s['success_rate'] * 100:.0f}% | "
             f"{fmt(s['peak_compression'], '{:.3f}')} | {fmt(s['mean_compression'], '{:.3f}')} | "
-            f"{fmt(s['max_slip_m'] and s['max_slip_m'] * 1000, '{:.1f}')} | {ratio} |"
+            f"{fmt(s['max_slip_m'] and s['max_slip_m'] * 1000, '{:.1f}')} | {s['regrasps']} | "
+            f"{ratio} |"
         )
     return "\n".join(lines) + "\n", stats
 

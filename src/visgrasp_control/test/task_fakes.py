@@ -50,7 +50,9 @@ class FakeWorld:
         self.fault_after: int | None = None
         self.lose_points_after: int | None = None
         self.bad_frames: set[int] = set()  # frames reported as FAULT too_few_points
-        self.slip_after_z: float | None = None  # s_f drops once the hand is this high
+        self.slip_after_z: float | None = None  # s_f drops once the hand is this high ...
+        self.holds_from_d_min: float | None = None  # ... unless the grasp's D_min is this high
+        self.started_d_min = 0.0
         self.scaling_wobble = 0.0  # s_f amplitude while grasping: the object does not follow
         self.publish_states = True
         self.dissimilarity = 62.0  # >= 0.8 x the reference 75: the dwell ends on settling
@@ -120,6 +122,7 @@ class FakeWorld:
 
     def controller_start(self, mode, object_text, d_min, initial_width):
         self.controller_calls.append(("start", mode, object_text, d_min))
+        self.started_d_min = d_min
         self.controller_phase = PHASE_WAITING
         self.controller_mode = mode
         self.frames = 0
@@ -180,7 +183,8 @@ class FakeWorld:
             if phase == PHASE_GRASPING:
                 self.width = max(self.closed_width, self.width - 0.001)
             self.controller_phase = phase
-        if self.slip_after_z is not None and self.hand.position[2] > self.slip_after_z:
+        held = self.holds_from_d_min is not None and self.started_d_min >= self.holds_from_d_min
+        if self.slip_after_z is not None and self.hand.position[2] > self.slip_after_z and not held:
             scaling = 0.8
         scaling -= self.scaling_wobble * (1 + math.sin(self.seq))
         self.seq += 1

@@ -268,17 +268,48 @@ def test_no_controller_states(tmp_path):
 def test_slip_after_lift_holds_the_object(tmp_path):
     world = FakeWorld()
     world.slip_after_z = 0.17  # after convergence, during the lift
-    task, _ = make_task(world, tmp_path)
+    task, _ = make_task(world, tmp_path, regrasp={"attempts": 0})
     result = task.run(Goal("lettuce"))
-    assert result.reason.startswith("slip_detected")
+    assert result.reason.startswith("slip_detected") and result.regrasps == 0
     assert world.controller_calls[-1] == ("stop",)  # width held, not opened in the air
     assert world.gripper_calls[-1][0] == pytest.approx(0.08) and len(world.gripper_calls) == 1
+
+
+def test_slip_in_the_lift_is_grasped_again_firmer(tmp_path):
+    world = FakeWorld()
+    world.slip_after_z = 0.17
+    world.holds_from_d_min = 14.0  # D_min 10 slips, 15 holds
+    task, _ = make_task(world, tmp_path)
+    result = task.run(Goal("lettuce"))
+    assert result.success, result.reason
+    assert result.regrasps == 1 and result.d_min == pytest.approx(15.0)
+    starts = [call[3] for call in world.controller_calls if call[0] == "start"]
+    assert starts == pytest.approx([10.0, 15.0])
+    phases = [p for p, _ in result.phases]
+    assert phases[phases.index("lift") :].count("grasp") == 1
+    assert phases.count("regrasp") == 1 and phases.count("detect") == 2
+    # Set down at the grasp height, opened, then grasped again from open.
+    regrasp = phases.index("regrasp")
+    assert phases[regrasp - 1 : regrasp + 3] == ["lift", "regrasp", "detect", "grasp"]
+    assert [round(c[0], 3) for c in world.gripper_calls[:2]] == [0.08, 0.08]
+    assert min(c.position[2] for c in world.commands) == pytest.approx(HAND_Z)
+
+
+def test_regrasp_gives_up_after_its_attempts(tmp_path):
+    world = FakeWorld()
+    world.slip_after_z = 0.17  # slips however firm
+    task, _ = make_task(world, tmp_path, regrasp={"attempts": 2, "d_min_factor": 2.0})
+    result = task.run(Goal("lettuce"))
+    assert result.reason.startswith("slip_detected") and result.regrasps == 2
+    starts = [call[3] for call in world.controller_calls if call[0] == "start"]
+    assert starts == pytest.approx([10.0, 20.0, 40.0])
+    assert world.controller_calls[-1] == ("stop",)  # the last one held, not opened in the air
 
 
 def test_slip_with_the_law_running(tmp_path):
     world = FakeWorld()
     world.slip_after_z = 0.17
-    task, _ = make_task(world, tmp_path, hold_after_converged=False)
+    task, _ = make_task(world, tmp_path, hold_after_converged=False, regrasp={"attempts": 0})
     result = task.run(Goal("lettuce"))
     assert result.reason.startswith("slip_detected") and "0.800" in result.reason
     assert world.controller_calls[-1] == ("stop",)
@@ -486,6 +517,10 @@ def test_config_errors():
         config_from_dict({"pick_pose": {"position": [0.1, float("nan"), 0.2]}})
     with pytest.raises(ConfigError):
         config_from_dict({"min_points": 2})
+    with pytest.raises(ConfigError, match="regrasp.attempts"):
+        config_from_dict({"regrasp": {"attempts": -1}})
+    with pytest.raises(ConfigError, match="regrasp.d_min_factor"):
+        config_from_dict({"regrasp": {"d_min_factor": 0.5}})
     with pytest.raises(ConfigError, match="below upper"):
         config_from_dict({"workspace": {"lower": [0.2, 0.0, 0.0], "upper": [0.8, 0.0, 0.5]}})
     with pytest.raises(ConfigError, match="three finite"):

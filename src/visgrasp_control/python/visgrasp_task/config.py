@@ -75,6 +75,12 @@ class BaselineParams:
 
 
 @dataclass
+class RegraspParams:
+    attempts: int = 1  # grasps again after the object slipped in the lift (0: give up at once)
+    d_min_factor: float = 1.5  # each new grasp with D_min (the law's reference) this much higher
+
+
+@dataclass
 class Workspace:
     """Box (world frame) every grasp-point position must stay in: pick and place footprints and
     each hand target on the way (approach, descent, lift, transport, retreat)."""
@@ -154,6 +160,7 @@ class TaskConfig:
     slip: SlipDetection = field(default_factory=SlipDetection)
     calibration: CalibrationParams = field(default_factory=CalibrationParams)
     workspace: Workspace = field(default_factory=Workspace)
+    regrasp: RegraspParams = field(default_factory=RegraspParams)
 
     def grasp_height_for(self, object_text: str) -> float:
         return float(self.grasp_heights.get(object_text, self.grasp_height))
@@ -224,6 +231,13 @@ class TaskConfig:
         for name in ("pick_pose", "place_pose"):
             if problem := box.outside(getattr(self, name).position):
                 raise ConfigError(f"{name} outside the workspace ({problem})")
+        regrasp = self.regrasp
+        if not 0 <= regrasp.attempts <= 5:
+            raise ConfigError(f"regrasp.attempts must be in [0, 5], got {regrasp.attempts}")
+        if not (math.isfinite(regrasp.d_min_factor) and 1.0 <= regrasp.d_min_factor <= 10.0):
+            raise ConfigError(
+                f"regrasp.d_min_factor must be in [1, 10], got {regrasp.d_min_factor}"
+            )
         cal = self.calibration
         if cal.window < 2 or not cal.max_relative_spread > 0:
             raise ConfigError("calibration window >= 2 and max_relative_spread > 0 required")

@@ -221,6 +221,7 @@ class TaskResult:
     # center_on_object: the located object point (world) and how many points gave it.
     located_point: tuple[float, float, float] | None = None
     located_points: int = 0
+    regrasps: int = 0  # grasped again after slipping in the lift (config regrasp)
 
 
 class TaskInterfaces(Protocol):
@@ -547,53 +548,86 @@ class PickAndPlaceTask:
             if goal.calibrate:
                 raise TaskFailure(R_BAD_GOAL, "calibration needs the visual grasp method")
             self._baseline_grasp(object_text)
+            self._lift(pick, None)
             self._transport_and_place(place, pick, height, None)
             return
 
         self._enter("mode")
         mode, d_choice = self._choose_mode(goal, object_text)
-
-        self._enter("detect")
-        d_min = d_choice.d_min
         if goal.calibrate:
             # The trial ramps the controller's configured D_min; 0 = no per-grasp override.
             ok, message = io.controller_set_d_min(config.calibration.start_d_min)
             if not ok:
                 raise TaskFailure(R_CALIBRATION, f"could not set D_min: {message}")
-            d_min = 0.0
-        ok, message = io.controller_start(mode, object_text, d_min, config.gripper.open_width)
-        if not ok:
-            raise TaskFailure(R_CONTROLLER, f"start failed: {message}")
-        self._controller_active = True
-        start_seq = state.seq if (state := io.grasp_state()) is not None else -1
-        ok, message, _ = io.perception_start(goal.prompt, config.timeouts.perception_start)
-        if not ok:
-            raise TaskFailure(R_NOT_DETECTED, message)
-        self._perception_active = True
-
-        self._enter("grasp")
-        monitor = GraspMonitor(config, io.now, start_seq)
-        self._monitor = monitor
-        if goal.calibrate:
+            monitor = self._start_grasp(goal.prompt, mode, object_text, 0.0)
             try:
                 self._calibration_trial(object_text, pick, monitor)
             finally:
                 self._stop_controller(hold=True)
                 io.controller_set_d_min(None)
-            place = footprint  # calibration puts the object back
-        else:
+            slip_monitor = self._slip_monitor(monitor)
+            self._lift(pick, slip_monitor)
+            self._transport_and_place(footprint, pick, height, slip_monitor)  # put back
+            return
+
+        d_min = d_choice.d_min
+        while True:
+            monitor = self._start_grasp(goal.prompt, mode, object_text, d_min)
             self._grasp_while_lifting(mode, pick, monitor)
-        slip_monitor = monitor.watch_slip
-        if config.hold_after_converged or goal.calibrate:
-            # Width held from here on; slip is watched on the tracked points directly.
-            self._stop_controller(hold=True)
-            watch = ScalingWatch(config)
-            watch.update(io.tracked_points())
-
-            def slip_monitor(_state):
-                watch.update(io.tracked_points())
-
+            slip_monitor = self._slip_monitor(monitor)
+            try:
+                self._lift(pick, slip_monitor)
+                break
+            except TaskFailure as failure:
+                if failure.reason != R_SLIP or self._result.regrasps >= config.regrasp.attempts:
+                    raise
+            # Slipped while lifting off: set it down, let go and grasp again, firmer.
+            self._result.regrasps += 1
+            d_min *= config.regrasp.d_min_factor
+            self._result.d_min = d_min
+            self._release_for_regrasp(pick)
         self._transport_and_place(place, pick, height, slip_monitor)
+
+    def _start_grasp(self, prompt: str, mode: int, object_text: str, d_min: float) -> GraspMonitor:
+        """Arms the controller (from open), starts perception; phase grasp with a new monitor."""
+        config, io = self.config, self.io
+        self._enter("detect")
+        ok, message = io.controller_start(mode, object_text, d_min, config.gripper.open_width)
+        if not ok:
+            raise TaskFailure(R_CONTROLLER, f"start failed: {message}")
+        self._controller_active = True
+        start_seq = state.seq if (state := io.grasp_state()) is not None else -1
+        ok, message, _ = io.perception_start(prompt, config.timeouts.perception_start)
+        if not ok:
+            raise TaskFailure(R_NOT_DETECTED, message)
+        self._perception_active = True
+        self._enter("grasp")
+        self._monitor = GraspMonitor(config, io.now, start_seq)
+        return self._monitor
+
+    def _slip_monitor(self, monitor: GraspMonitor) -> Monitor:
+        """Slip watch for the lift and transport (law stopped and width held by default)."""
+        if self._controller_active and not self.config.hold_after_converged:
+            return monitor.watch_slip  # the law runs on: its own scaling factor
+        # Width held from here on; slip is watched on the tracked points directly.
+        self._stop_controller(hold=True)
+        watch = ScalingWatch(self.config)
+        watch.update(self.io.tracked_points())
+
+        def slip_monitor(_state):
+            watch.update(self.io.tracked_points())
+
+        return slip_monitor
+
+    def _release_for_regrasp(self, pick: Pose) -> None:
+        """After a slip in the lift: back down (the object onto the table), law and tracking
+        stopped, fingers opened; the next grasp detects the object afresh."""
+        self._enter("regrasp")
+        self._stop_controller(hold=True)
+        self._stop_perception()
+        self._move(pick, self.config.speeds.descend)
+        self.io.controller_reset()
+        self._open_gripper()
 
     def _locate_object(self, prompt: str, footprint: Pose, approach: Pose) -> Pose:
         """Footprint under the object the wrist camera sees from the approach height: the tracked
@@ -699,15 +733,19 @@ class PickAndPlaceTask:
         self._record_width()
         self._check_not_empty()
 
-    def _transport_and_place(self, place: Pose, pick: Pose, height: float, slip_monitor) -> None:
-        config, io = self.config, self.io
+    def _lift(self, pick: Pose, slip_monitor) -> None:
         self._enter("lift")
-        current = io.hand_pose() or self._last_command
-        lift_z = pick.position[2] + config.lift_height
+        current = self.io.hand_pose() or self._last_command
+        lift_z = pick.position[2] + self.config.lift_height
         self._move(
-            current.translated(dz=lift_z - current.position[2]), config.speeds.lift, slip_monitor
+            current.translated(dz=lift_z - current.position[2]),
+            self.config.speeds.lift,
+            slip_monitor,
         )
 
+    def _transport_and_place(self, place: Pose, pick: Pose, height: float, slip_monitor) -> None:
+        config, io = self.config, self.io
+        lift_z = pick.position[2] + config.lift_height
         self._enter("transport")
         place = self._hand_pose_for(place, height)
         above_place = place.translated(dz=max(config.approach_height, config.lift_height))

@@ -206,11 +206,11 @@ class TrialRunner:
         if result is None:
             reason = "no result" if finished else f"no result within {timeout:.0f} s"
             success, mode, d_min, source, width = False, "", math.nan, "", math.nan
-            youngs = math.nan
+            youngs, regrasps = math.nan, 0
         else:
             reason, success, mode = result.reason, bool(result.success), result.mode
             d_min, source, width = result.d_min, result.d_min_source, result.final_width
-            youngs = result.youngs_modulus_gpa
+            youngs, regrasps = result.youngs_modulus_gpa, int(result.regrasps)
         success = success and state == GoalStatus.SUCCEEDED
         target = pick_xy if calibrate else place_xy  # calibration puts it back where it was
         summary = summary_entry(record, mode, width, target, place_tolerance)
@@ -219,6 +219,7 @@ class TrialRunner:
         summary["d_min"] = d_min
         summary["d_min_source"] = source
         summary["youngs_modulus_gpa"] = youngs if math.isfinite(youngs) else None
+        summary["regrasps"] = regrasps
         return TrialOutcome(
             object_name,
             success,

@@ -8,8 +8,9 @@ methods that shares a stack configuration runs in a child process with its own r
 
 usage (after sourcing the devel space, with the venv python):
   grasp_benchmark.py [--n 20] [--objects bottle,lettuce,...] [--methods visual,fixed_width,...]
-                     [--out results/bench] [--center]
-Writes OUT/grasp_benchmark.json and OUT/grasp_benchmark.md and prints the table.
+                     [--out results/bench] [--center] [--bag]
+Writes OUT/grasp_benchmark.json and OUT/grasp_benchmark.md and prints the table; with --bag also
+OUT/GROUP.bag per stack group (`rosrun visgrasp_control plot_run OUT/nominal.bag` plots each goal).
 Success = the goal succeeded and the object was lifted and placed within tolerance.
 
   grasp_benchmark.py --fit-prior src/visgrasp_control/config/dmin_prior.json [--n 1]
@@ -21,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import random
 import subprocess
@@ -54,9 +54,6 @@ METHODS = {
 DEFAULT_OBJECTS = "bottle,can,lettuce,mozzarella,croissant,paper_towel_roll"
 JITTER = {"pose_jitter": 0.5, "size_jitter": 0.05, "friction_jitter": 0.1, "stiffness_jitter": 0.2}
 SOFT = {"lettuce", "mozzarella", "croissant", "paper_towel_roll"}
-# Heading of the pick pose [rad]: the croissant lies along world x, across which the task's hand
-# closes by default (its 10 cm length does not fit the 8 cm opening), so it is picked turned.
-PICK_YAW = {"croissant": math.pi / 2}
 
 
 def wait_for_sim_time(timeout: float) -> None:
@@ -77,7 +74,7 @@ def wait_for_sim_time(timeout: float) -> None:
 def run_group(args) -> int:
     """Child: runs the trials of one stack group against an already-running stack."""
     import rospy
-    from visgrasp_task.trial import TrialRunner
+    from visgrasp_task.trial import SIM_PICK_YAW, TrialRunner
 
     wait_for_sim_time(120.0)
     rospy.init_node("grasp_benchmark", anonymous=True)
@@ -109,7 +106,7 @@ def run_group(args) -> int:
                     )
                     continue
                 rospy.sleep(0.3)
-                outcome = runner.run(name, timeout=args.timeout, pick_yaw=PICK_YAW.get(name))
+                outcome = runner.run(name, timeout=args.timeout, pick_yaw=SIM_PICK_YAW.get(name))
                 s = outcome.summary
                 row = {
                     "method": method,
@@ -143,6 +140,7 @@ def run_group(args) -> int:
 def run_calibrations(args, runner) -> int:
     """Calibration trials (the paper's upward trial) for the stiffness -> D_min prior."""
     import rospy
+    from visgrasp_task.trial import SIM_PICK_YAW
 
     rows = []
     rospy.set_param("/pick_and_place_server/grasp_method", "visual")
@@ -154,7 +152,7 @@ def run_calibrations(args, runner) -> int:
                 continue
             rospy.sleep(0.3)
             outcome = runner.run(
-                name, calibrate=True, timeout=args.timeout, pick_yaw=PICK_YAW.get(name)
+                name, calibrate=True, timeout=args.timeout, pick_yaw=SIM_PICK_YAW.get(name)
             )
             row = {
                 "object": name,
@@ -198,6 +196,8 @@ def launch_group(group: str, args, part: str) -> list[dict]:
     env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{port}")
     log = open(os.path.join(args.out, f"launch_{group}.log"), "w")
     launch_args = ["driver:=false", "rviz:=false", f"out_dir:={args.out}/{group}", *GROUPS[group]]
+    if args.bag:
+        launch_args.append(f"record_bag:={args.out}/{group}.bag")
     stack = launch_demo_stack(port, launch_args, log, env)
     try:
         child = [
@@ -285,6 +285,9 @@ def main() -> int:
     parser.add_argument("--fit-prior", default="", help="calibrate objects, write the prior here")
     parser.add_argument(
         "--center", action="store_true", help="centre the hand on the object seen (task option)"
+    )
+    parser.add_argument(
+        "--bag", action="store_true", help="record each stack group into OUT/GROUP.bag (plot_run)"
     )
     parser.add_argument("--group", default="", help=argparse.SUPPRESS)
     parser.add_argument("--part", default="", help=argparse.SUPPRESS)

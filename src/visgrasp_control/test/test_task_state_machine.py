@@ -295,6 +295,27 @@ def test_slip_in_the_lift_is_grasped_again_firmer(tmp_path):
     assert min(c.position[2] for c in world.commands) == pytest.approx(HAND_Z)
 
 
+def test_object_left_behind_in_the_slow_lift_is_grasped_again(tmp_path):
+    # Not converged yet when the hand has risen 6 mm: the object recedes (s_f 0.8), a slip.
+    timeouts = {"total": 120.0, "converge": 20.0}
+    world = FakeWorld()
+    world.converge_after = 400
+    world.slip_after_z = HAND_Z + 0.006
+    world.holds_from_d_min = 14.0
+    task, _ = make_task(world, tmp_path, timeouts=timeouts)
+    result = task.run(Goal("lettuce"))
+    assert result.success and result.regrasps == 1, result.reason
+    phases = [p for p, _ in result.phases]
+    assert phases[phases.index("regrasp") - 1] == "grasp"
+    world = FakeWorld()
+    world.converge_after = 400
+    world.slip_after_z = HAND_Z + 0.006
+    task, _ = make_task(world, tmp_path, timeouts=timeouts, regrasp={"attempts": 0})
+    result = task.run(Goal("lettuce"))
+    assert result.reason.startswith("slip_detected: the object stayed behind in the slow lift")
+    assert world.controller_calls[-1] == ("stop",)
+
+
 def test_regrasp_gives_up_after_its_attempts(tmp_path):
     world = FakeWorld()
     world.slip_after_z = 0.17  # slips however firm

@@ -282,6 +282,8 @@ class GraspMonitor:
         self.points_ok_since = self.start_time
         self.converged_count = 0
         self.slip_count = 0
+        self.lifting = False  # set by the task once the slow lift has risen min_converge_lift
+        self.behind_count = 0
         self.reference_scaling: float | None = None
         self.states_seen = 0
         self.dissimilarities: list[float] = []
@@ -324,6 +326,18 @@ class GraspMonitor:
             return None
         if math.isfinite(state.dissimilarity):
             self.dissimilarities.append(state.dissimilarity)
+        # Rising with the hand, a held object keeps its image size; one left behind recedes (its
+        # D grows with the view change, so the law would even open). That is a slip.
+        if self.lifting and state.scaling_factor < 1.0 - self.config.slip.drop:
+            self.behind_count += 1
+            if self.behind_count >= self.config.slip.frames:
+                raise TaskFailure(
+                    R_SLIP,
+                    f"the object stayed behind in the slow lift (s_f {state.scaling_factor:.3f})",
+                    release=False,
+                )
+        else:
+            self.behind_count = 0
         if state.phase == PHASE_CONVERGED:
             self.converged_count += 1
             if self.converged_count >= self.config.converged_frames:
@@ -573,9 +587,9 @@ class PickAndPlaceTask:
         d_min = d_choice.d_min
         while True:
             monitor = self._start_grasp(goal.prompt, mode, object_text, d_min)
-            self._grasp_while_lifting(mode, pick, monitor)
-            slip_monitor = self._slip_monitor(monitor)
             try:
+                self._grasp_while_lifting(mode, pick, monitor)
+                slip_monitor = self._slip_monitor(monitor)
                 self._lift(pick, slip_monitor)
                 break
             except TaskFailure as failure:
@@ -716,10 +730,11 @@ class PickAndPlaceTask:
         fingers = FingerWatch(config)
 
         def converged_while_lifting(state):
-            done = monitor.until_converged(state)
-            closed = state is not None and fingers.update(io.now(), state)
             pose = io.hand_pose() or self._last_command
             lifted = pose.position[2] - grasp_start_z >= config.min_converge_lift
+            monitor.lifting = lifted
+            done = monitor.until_converged(state)
+            closed = state is not None and fingers.update(io.now(), state)
             # A steady s_f while the fingers are still open or travelling is no grasp (the arm
             # hesitating is enough for it): the fingers must be closed and at rest.
             if not (lifted and closed and (fingers.reached(state) or fingers.still())):

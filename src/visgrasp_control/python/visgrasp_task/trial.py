@@ -28,6 +28,10 @@ from visgrasp_msgs.srv import ResetSim
 from visgrasp_task.bag_io import object_sample, state_sample
 from visgrasp_task.metrics import TrialRecord, WidthCommand, audit_widths, summary_entry
 
+# Pick heading [rad] per simulated object: the croissant lies along world x, across which the
+# task's hand closes by default (its 10 cm length does not fit the 8 cm opening).
+SIM_PICK_YAW = {"croissant": math.pi / 2}
+
 
 @dataclass
 class TrialOutcome:

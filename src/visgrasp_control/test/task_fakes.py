@@ -53,6 +53,7 @@ class FakeWorld:
         self.slip_after_z: float | None = None  # s_f drops once the hand is this high ...
         self.holds_from_d_min: float | None = None  # ... unless the grasp's D_min is this high
         self.started_d_min = 0.0
+        self.gripper_move_heights = []  # hand z at each gripper_move
         self.scaling_wobble = 0.0  # s_f amplitude while grasping: the object does not follow
         self.publish_states = True
         self.dissimilarity = 62.0  # >= 0.8 x the reference 75: the dwell ends on settling
@@ -94,6 +95,7 @@ class FakeWorld:
 
     def gripper_move(self, width, speed, timeout):
         self.gripper_calls.append((width, speed))
+        self.gripper_move_heights.append(float(self.hand.position[2]))
         assert self.controller_phase in (PHASE_IDLE,), "opened while the law runs"
         if self.gripper_fails:
             return False, "hardware error"

@@ -288,10 +288,14 @@ def test_slip_in_the_lift_is_grasped_again_firmer(tmp_path):
     phases = [p for p, _ in result.phases]
     assert phases[phases.index("lift") :].count("grasp") == 1
     assert phases.count("regrasp") == 1 and phases.count("detect") == 2
-    # Set down at the grasp height, opened, then grasped again from open.
+    # Opened where the slip was seen (above the grasp pose), back down, grasped again from open.
     regrasp = phases.index("regrasp")
     assert phases[regrasp - 1 : regrasp + 3] == ["lift", "regrasp", "detect", "grasp"]
-    assert [round(c[0], 3) for c in world.gripper_calls[:2]] == [0.08, 0.08]
+    assert [round(c[0], 3) for c in world.gripper_calls] == [0.08, 0.08, 0.08]
+    assert world.gripper_move_heights[1] > 0.17
+    assert "grasped again after: slip_detected" in result.reason_detail
+    second = [c for c in world.controller_calls if c[0] == "start"][1]
+    assert second[3] == pytest.approx(15.0)
     assert min(c.position[2] for c in world.commands) == pytest.approx(HAND_Z)
 
 
@@ -307,6 +311,13 @@ def test_object_left_behind_in_the_slow_lift_is_grasped_again(tmp_path):
     assert result.success and result.regrasps == 1, result.reason
     phases = [p for p, _ in result.phases]
     assert phases[phases.index("regrasp") - 1] == "grasp"
+    # Rigid mode: a falling s_f is how the law closes the fingers, not a slip.
+    world = FakeWorld()
+    world.converge_after = 400
+    world.slip_after_z = HAND_Z + 0.006
+    task, _ = make_task(world, tmp_path, timeouts=timeouts)
+    result = task.run(Goal("bottle", mode_override=MODE_RIGID))
+    assert result.success and result.regrasps == 0, result.reason
     world = FakeWorld()
     world.converge_after = 400
     world.slip_after_z = HAND_Z + 0.006
@@ -324,7 +335,9 @@ def test_regrasp_gives_up_after_its_attempts(tmp_path):
     assert result.reason.startswith("slip_detected") and result.regrasps == 2
     starts = [call[3] for call in world.controller_calls if call[0] == "start"]
     assert starts == pytest.approx([10.0, 20.0, 40.0])
-    assert world.controller_calls[-1] == ("stop",)  # the last one held, not opened in the air
+    # Opened before each new grasp; the last one held, not opened in the air.
+    assert len(world.gripper_calls) == 3
+    assert world.controller_calls[-1] == ("stop",)
 
 
 def test_slip_with_the_law_running(tmp_path):

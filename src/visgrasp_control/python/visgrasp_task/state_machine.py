@@ -282,7 +282,9 @@ class GraspMonitor:
         self.points_ok_since = self.start_time
         self.converged_count = 0
         self.slip_count = 0
-        self.lifting = False  # set by the task once the slow lift has risen min_converge_lift
+        # Set by the task in deformable mode once the slow lift has risen min_converge_lift with
+        # the fingers closed (in rigid mode a falling s_f is what closes them).
+        self.lifting = False
         self.behind_count = 0
         self.reference_scaling: float | None = None
         self.states_seen = 0
@@ -595,11 +597,13 @@ class PickAndPlaceTask:
             except TaskFailure as failure:
                 if failure.reason != R_SLIP or self._result.regrasps >= config.regrasp.attempts:
                     raise
-            # Slipped while lifting off: set it down, let go and grasp again, firmer.
-            self._result.regrasps += 1
-            d_min *= config.regrasp.d_min_factor
-            self._result.d_min = d_min
+                slipped = str(failure)
+            # Slipped while lifting off: let go, back down and grasp again, firmer.
             self._release_for_regrasp(pick)
+            d_min *= config.regrasp.d_min_factor
+            self._result.regrasps += 1
+            self._result.d_min = d_min
+            self._result.reason_detail = f"grasped again after: {slipped}"
         self._transport_and_place(place, pick, height, slip_monitor)
 
     def _start_grasp(self, prompt: str, mode: int, object_text: str, d_min: float) -> GraspMonitor:
@@ -634,14 +638,17 @@ class PickAndPlaceTask:
         return slip_monitor
 
     def _release_for_regrasp(self, pick: Pose) -> None:
-        """After a slip in the lift: back down (the object onto the table), law and tracking
-        stopped, fingers opened; the next grasp detects the object afresh."""
+        """After a slip in the lift: law and tracking stopped, fingers opened where the hand is
+        (an object left behind rests on the table; one slipping out falls the few cm it was
+        raised, which beats pressing it into the table with closed fingers), back down to the
+        grasp pose; the next grasp detects the object afresh."""
         self._enter("regrasp")
         self._stop_controller(hold=True)
         self._stop_perception()
-        self._move(pick, self.config.speeds.descend)
         self.io.controller_reset()
         self._open_gripper()
+        self._record_width()
+        self._move(pick, self.config.speeds.descend)
 
     def _locate_object(self, prompt: str, footprint: Pose, approach: Pose) -> Pose:
         """Footprint under the object the wrist camera sees from the approach height: the tracked
@@ -732,9 +739,9 @@ class PickAndPlaceTask:
         def converged_while_lifting(state):
             pose = io.hand_pose() or self._last_command
             lifted = pose.position[2] - grasp_start_z >= config.min_converge_lift
-            monitor.lifting = lifted
-            done = monitor.until_converged(state)
             closed = state is not None and fingers.update(io.now(), state)
+            monitor.lifting = lifted and closed and mode == MODE_DEFORMABLE
+            done = monitor.until_converged(state)
             # A steady s_f while the fingers are still open or travelling is no grasp (the arm
             # hesitating is enough for it): the fingers must be closed and at rest.
             if not (lifted and closed and (fingers.reached(state) or fingers.still())):

@@ -54,6 +54,7 @@ class FakeWorld:
         self.holds_from_d_min: float | None = None  # ... unless the grasp's D_min is this high
         self.started_d_min = 0.0
         self.gripper_move_heights = []  # hand z at each gripper_move
+        self.stall_in_phase: str | None = None  # the arm stops following in this task phase
         self.scaling_wobble = 0.0  # s_f amplitude while grasping: the object does not follow
         self.publish_states = True
         self.dissimilarity = 62.0  # >= 0.8 x the reference 75: the dwell ends on settling
@@ -90,7 +91,8 @@ class FakeWorld:
     def command_pose(self, pose):
         assert all(math.isfinite(v) for v in pose.position)
         self.commands.append(pose)
-        if self.hand_follows:
+        stalled = self.stall_in_phase is not None and self.phase_log[-1:] == [self.stall_in_phase]
+        if self.hand_follows and not stalled:
             self.hand = pose
 
     def gripper_move(self, width, speed, timeout):

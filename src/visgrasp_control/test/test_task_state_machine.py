@@ -374,6 +374,26 @@ def test_arm_not_following_times_out(tmp_path):
     assert result.reason.startswith("motion_timeout")
 
 
+@pytest.mark.parametrize("phase", ["lift", "transport", "place"])
+def test_failure_while_carrying_holds_the_object(tmp_path, phase):
+    world = FakeWorld()
+    world.stall_in_phase = phase  # the arm stops following: motion_timeout
+    task, _ = make_task(world, tmp_path)
+    result = task.run(Goal("lettuce"))
+    assert result.reason.startswith(f"motion_timeout: {phase}"), result.reason
+    assert len(world.gripper_calls) == 1  # only the opening before the approach
+    assert world.commands[-1].position == pytest.approx(world.hand.position)
+
+
+def test_failure_before_the_lift_releases_and_retreats(tmp_path):
+    world = FakeWorld()
+    world.stall_in_phase = "descend"
+    task, _ = make_task(world, tmp_path)
+    result = task.run(Goal("lettuce"))
+    assert result.reason.startswith("motion_timeout: descend"), result.reason
+    assert len(world.gripper_calls) == 2 and world.gripper_calls[-1][0] == pytest.approx(0.08)
+
+
 def test_preempt_stops(tmp_path):
     world = FakeWorld()
     world.preempt_at = 3.0

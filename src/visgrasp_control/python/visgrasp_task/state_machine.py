@@ -267,6 +267,8 @@ class TaskFailure(Exception):
 # A monitor is called every motion tick with the newest state; it returns None to go on,
 # MONITOR_DONE to end the motion early, or raises TaskFailure.
 MONITOR_DONE = "done"
+# Task phases in which the object may be in the hand above the table.
+PHASES_CARRYING = ("lift", "transport", "place")
 Monitor = Callable[[GraspSnapshot | None], str | None]
 
 
@@ -500,8 +502,9 @@ class PickAndPlaceTask:
         return self._result
 
     def _safe_stop(self, failure: TaskFailure) -> None:
-        """Leaves the hardware safe: held (law stopped, width kept) or released and retreated."""
-        if not failure.release:
+        """Leaves the hardware safe: held (law stopped, width kept) or released and retreated.
+        Whatever the failure, an object carried off the table is held, never dropped."""
+        if not failure.release or self._phase in PHASES_CARRYING:
             self._stop_controller(hold=True)
             self._stop_perception()
             self._record_width()

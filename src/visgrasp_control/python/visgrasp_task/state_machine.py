@@ -146,6 +146,22 @@ class FingerWatch:
         return math.isfinite(error) and error <= 4 * self.config.dwell_width_tolerance
 
 
+class SlipStreak:
+    """Counts consecutive frames with the scaling factor too low; `frames` in a row is a slip."""
+
+    def __init__(self, frames: int):
+        self.frames = frames
+        self.count = 0
+
+    def update(self, too_low: bool, detail: str) -> None:
+        if not too_low:
+            self.count = 0
+            return
+        self.count += 1
+        if self.count >= self.frames:
+            raise TaskFailure(R_SLIP, detail, release=False)
+
+
 class ScalingWatch:
     """Task-side scaling factor of the tracked points against a reference set (slip watch).
 
@@ -157,7 +173,7 @@ class ScalingWatch:
         self.config = config
         self.reference: TrackedFrame | None = None
         self.last_seq = -1
-        self.low_count = 0
+        self.low = SlipStreak(config.slip.frames)
         self.last_scaling = float("nan")
 
     def update(self, frame: TrackedFrame | None) -> None:
@@ -178,16 +194,8 @@ class ScalingWatch:
             return
         scaling = spread(frame.pixels[both]) / base
         self.last_scaling = scaling
-        if scaling < 1.0 - self.config.slip.drop:
-            self.low_count += 1
-            if self.low_count >= self.config.slip.frames:
-                raise TaskFailure(
-                    R_SLIP,
-                    f"scaling factor of the held object fell to {scaling:.3f}",
-                    release=False,
-                )
-        else:
-            self.low_count = 0
+        too_low = scaling < 1.0 - self.config.slip.drop
+        self.low.update(too_low, f"scaling factor of the held object fell to {scaling:.3f}")
 
 
 @dataclass
@@ -283,11 +291,11 @@ class GraspMonitor:
         self.last_new_state_time = self.start_time
         self.points_ok_since = self.start_time
         self.converged_count = 0
-        self.slip_count = 0
+        self.slip = SlipStreak(config.slip.frames)
         # Set by the task in deformable mode once the slow lift has risen min_converge_lift with
         # the fingers closed (in rigid mode a falling s_f is what closes them).
         self.lifting = False
-        self.behind_count = 0
+        self.behind = SlipStreak(config.slip.frames)
         self.reference_scaling: float | None = None
         self.states_seen = 0
         self.dissimilarities: list[float] = []
@@ -332,16 +340,9 @@ class GraspMonitor:
             self.dissimilarities.append(state.dissimilarity)
         # Rising with the hand, a held object keeps its image size; one left behind recedes (its
         # D grows with the view change, so the law would even open). That is a slip.
-        if self.lifting and state.scaling_factor < 1.0 - self.config.slip.drop:
-            self.behind_count += 1
-            if self.behind_count >= self.config.slip.frames:
-                raise TaskFailure(
-                    R_SLIP,
-                    f"the object stayed behind in the slow lift (s_f {state.scaling_factor:.3f})",
-                    release=False,
-                )
-        else:
-            self.behind_count = 0
+        sf = state.scaling_factor
+        too_low = self.lifting and sf < 1.0 - self.config.slip.drop
+        self.behind.update(too_low, f"the object stayed behind in the slow lift (s_f {sf:.3f})")
         if state.phase == PHASE_CONVERGED:
             self.converged_count += 1
             if self.converged_count >= self.config.converged_frames:
@@ -360,16 +361,9 @@ class GraspMonitor:
         reference = self.reference_scaling
         if reference is None or not math.isfinite(reference):
             self.reference_scaling = reference = state.scaling_factor
-        if state.scaling_factor < reference - self.config.slip.drop:
-            self.slip_count += 1
-            if self.slip_count >= self.config.slip.frames:
-                raise TaskFailure(
-                    R_SLIP,
-                    f"scaling factor fell from {reference:.3f} to {state.scaling_factor:.3f}",
-                    release=False,
-                )
-        else:
-            self.slip_count = 0
+        sf = state.scaling_factor
+        too_low = sf < reference - self.config.slip.drop
+        self.slip.update(too_low, f"scaling factor fell from {reference:.3f} to {sf:.3f}")
         return None
 
 

@@ -299,32 +299,40 @@ def test_slip_in_the_lift_is_grasped_again_firmer(tmp_path):
     assert min(c.position[2] for c in world.commands) == pytest.approx(HAND_Z)
 
 
-def test_object_left_behind_in_the_slow_lift_is_grasped_again(tmp_path):
-    # Not converged yet when the hand has risen 6 mm: the object recedes (s_f 0.8), a slip.
-    timeouts = {"total": 120.0, "converge": 20.0}
+def left_behind_world(dissimilarity):
+    # Not converged yet when the hand has risen 6 mm: the object recedes (s_f 0.8).
     world = FakeWorld()
     world.converge_after = 400
     world.slip_after_z = HAND_Z + 0.006
+    world.dissimilarity = dissimilarity
+    return world
+
+
+def test_object_left_behind_in_the_slow_lift_is_grasped_again(tmp_path):
+    # D (view change) far above D_ref 75 while s_f falls: the law opens, a slip.
+    timeouts = {"total": 120.0, "converge": 20.0}
+    world = left_behind_world(200.0)
     world.holds_from_d_min = 14.0
     task, _ = make_task(world, tmp_path, timeouts=timeouts)
     result = task.run(Goal("lettuce"))
     assert result.success and result.regrasps == 1, result.reason
     phases = [p for p, _ in result.phases]
     assert phases[phases.index("regrasp") - 1] == "grasp"
-    # Rigid mode: a falling s_f is how the law closes the fingers, not a slip.
-    world = FakeWorld()
-    world.converge_after = 400
-    world.slip_after_z = HAND_Z + 0.006
-    task, _ = make_task(world, tmp_path, timeouts=timeouts)
-    result = task.run(Goal("bottle", mode_override=MODE_RIGID))
-    assert result.success and result.regrasps == 0, result.reason
-    world = FakeWorld()
-    world.converge_after = 400
-    world.slip_after_z = HAND_Z + 0.006
+    world = left_behind_world(200.0)
     task, _ = make_task(world, tmp_path, timeouts=timeouts, regrasp={"attempts": 0})
     result = task.run(Goal("lettuce"))
     assert result.reason.startswith("slip_detected: the object stayed behind in the slow lift")
     assert world.controller_calls[-1] == ("stop",)
+    # D near D_ref: the law is still tightening on the receding object, no verdict.
+    world = left_behind_world(80.0)
+    task, _ = make_task(world, tmp_path, timeouts=timeouts)
+    result = task.run(Goal("lettuce"))
+    assert result.success and result.regrasps == 0, result.reason
+    # Rigid mode: a falling s_f is how the law closes the fingers, not a slip.
+    world = left_behind_world(200.0)
+    task, _ = make_task(world, tmp_path, timeouts=timeouts)
+    result = task.run(Goal("bottle", mode_override=MODE_RIGID))
+    assert result.success and result.regrasps == 0, result.reason
 
 
 def test_regrasp_gives_up_after_its_attempts(tmp_path):
@@ -571,6 +579,8 @@ def test_config_errors():
         config_from_dict({"pick_pose": {"position": [0.1, float("nan"), 0.2]}})
     with pytest.raises(ConfigError):
         config_from_dict({"min_points": 2})
+    with pytest.raises(ConfigError, match="behind_d_ratio"):
+        config_from_dict({"slip": {"behind_d_ratio": 0.5}})
     with pytest.raises(ConfigError, match="regrasp.attempts"):
         config_from_dict({"regrasp": {"attempts": -1}})
     with pytest.raises(ConfigError, match="regrasp.d_min_factor"):

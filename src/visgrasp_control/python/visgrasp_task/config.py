@@ -50,6 +50,8 @@ class GripperLimits:
 class SlipDetection:
     drop: float = 0.12  # fall of the scaling factor below its converged value
     frames: int = 4  # consecutive frames beyond the drop
+    # In the slow lift, s_f below 1 - drop with D above this x D_ref: the object stays behind.
+    behind_d_ratio: float = 1.5
 
 
 @dataclass
@@ -220,6 +222,8 @@ class TaskConfig:
             raise ConfigError("converged_frames and slip.frames must be at least 1")
         if not (0 < self.slip.drop < 1):
             raise ConfigError("slip.drop must be in (0, 1)")
+        if not (math.isfinite(self.slip.behind_d_ratio) and self.slip.behind_d_ratio >= 1):
+            raise ConfigError("slip.behind_d_ratio must be >= 1")
         if not (math.isfinite(self.default_d_min) and self.default_d_min > 0):
             raise ConfigError("default_d_min must be positive")
         box = self.workspace

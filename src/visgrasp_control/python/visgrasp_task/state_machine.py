@@ -338,11 +338,17 @@ class GraspMonitor:
             return None
         if math.isfinite(state.dissimilarity):
             self.dissimilarities.append(state.dissimilarity)
-        # Rising with the hand, a held object keeps its image size; one left behind recedes (its
-        # D grows with the view change, so the law would even open). That is a slip.
-        sf = state.scaling_factor
-        too_low = self.lifting and sf < 1.0 - self.config.slip.drop
-        self.behind.update(too_low, f"the object stayed behind in the slow lift (s_f {sf:.3f})")
+        # Rising with the hand, a held object keeps its image size; one left behind recedes. While
+        # D tracks D_ref the law tightens on it (D_ref grows with 1 - s_f); once the view change
+        # lifts D well above D_ref, the law opens instead: the object stays behind, a slip.
+        sf, d, d_ref = state.scaling_factor, state.dissimilarity, state.reference_dissimilarity
+        too_low = (
+            self.lifting
+            and sf < 1.0 - self.config.slip.drop
+            and d > self.config.slip.behind_d_ratio * d_ref
+        )
+        detail = f"the object stayed behind in the slow lift (s_f {sf:.3f}, D {d:.0f}/{d_ref:.0f})"
+        self.behind.update(too_low, detail)
         if state.phase == PHASE_CONVERGED:
             self.converged_count += 1
             if self.converged_count >= self.config.converged_frames:

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """rostest: camera -> pipeline_node (offline backends) -> TrackedPoints at >= min_rate Hz of sim
-time, stamped with image stamps, one epoch per start; empty prompt refused; stop stops."""
+time, stamped with image stamps, one epoch per start; empty prompt refused; stop stops. With
+~every_frame (the simulator's frame pacing), no image in the window goes without its points."""
 
 import sys
 import threading
@@ -74,6 +75,11 @@ class PipelineRate(unittest.TestCase):
             self.assertEqual(len(m.visible), k)
             self.assertEqual(len(m.confidence), k)
             self.assertIn(m.header.stamp.to_nsec(), images, "stamp is not an image stamp")
+        if rospy.get_param("~every_frame", False):
+            tracked = {m.header.stamp.to_nsec() for m in msgs}
+            window = [s for s in images if tracked and min(tracked) <= s <= max(tracked)]
+            missed = sorted(set(window) - tracked)
+            self.assertFalse(missed, f"{len(missed)} of {len(window)} frames had no points")
         visible = sum(sum(m.visible) for m in msgs) / (k * len(msgs))
         self.assertGreater(visible, 0.5)
         self.assertTrue(self.stop().success)

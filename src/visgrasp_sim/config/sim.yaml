@@ -55,6 +55,11 @@ node:
   world_frame: world
   joint_state_rate: 100.0                 # [Hz] sim time
   real_time_factor: 0.0                   # 0 = as fast as possible, 1 = pace to wall clock
+  # Frame pacing: after each camera frame, wait (wall clock) until perception reports it done on
+  # this std_msgs/Header topic, so a slow frame costs no sim time. Only while a publisher is
+  # connected; a frame not answered within the timeout turns it off until the next answer.
+  frame_ack_topic: /perception/frame_done  # "" = never wait
+  frame_ack_timeout: 2.0                  # [s] wall
   start_paused: false
   object: bottle
   seed: 0

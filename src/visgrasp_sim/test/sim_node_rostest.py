@@ -2,6 +2,7 @@
 """rostest of sim_node: interface contract, franka_gripper actions, a bottle grasp and lift."""
 
 import threading
+import time
 import unittest
 
 import actionlib
@@ -13,6 +14,7 @@ from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_msgs.msg import Header
 from std_srvs.srv import SetBool
 from visualization_msgs.msg import Marker
 
@@ -180,6 +182,34 @@ class TestSimNode(unittest.TestCase):
         self.assertTrue(reply.success)
         self.assertAlmostEqual(reply.sim_time - t0, 24 / 240.0, places=6)
         self.assertTrue(self.pause(False).success)
+
+    def test_5_frame_pacing(self):
+        """With a frame_done publisher connected, sim time waits for each frame's answer."""
+        done = rospy.Publisher("/perception/frame_done", Header, queue_size=5)
+        deadline = time.monotonic() + 30.0
+        while not done.get_num_connections() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        self.assertTrue(done.get_num_connections(), "sim_node does not listen to frame_done")
+
+        def sim_time_over(wall):  # wall-clock waits: sim time may stand still
+            time.sleep(0.5)
+            t0 = self.clock.msg.clock.to_sec()
+            time.sleep(wall)
+            return self.clock.msg.clock.to_sec() - t0
+
+        held = sim_time_over(1.0)
+        self.assertLess(held, 0.05, "sim time ran on without a frame_done answer")
+        answer = rospy.Subscriber(
+            "/camera/image_raw", Image, lambda m: done.publish(m.header), queue_size=1
+        )
+        paced = sim_time_over(1.5)
+        self.assertGreater(paced, 0.1, "answered frames did not let sim time go on")
+        answer.unregister()
+        # Unanswered past frame_ack_timeout (2 s): the sim stops waiting and runs on.
+        unpaced = sim_time_over(3.5)
+        self.assertGreater(unpaced, 0.2, "a missing answer stalled the sim for good")
+        rospy.loginfo(f"frame pacing: sim s per wall s held {held:.3f}, paced {paced / 1.5:.3f}")
+        done.unregister()
 
 
 if __name__ == "__main__":

@@ -18,6 +18,7 @@ from visualization_msgs.msg import Marker
 from visgrasp_msgs.msg import SimObjectState, TrackedPoints
 from visgrasp_msgs.srv import ResetSim, ResetSimResponse, StepSim, StepSimResponse
 from visgrasp_sim.catalogue import Jitter
+from visgrasp_sim.pacing import FrameGate
 from visgrasp_sim.ros.gripper_actions import GripperActionInterface
 
 MAX_STEP_REQUEST = 100000
@@ -40,6 +41,10 @@ class SimInterface:
         self.current_object = str(self.node_cfg["object"])
         self._pose_lock = threading.Lock()
         self._latest_pose = None
+        self.frame_gate = None
+        self._ack_sub = None
+        if self.node_cfg.get("frame_ack_topic"):
+            self.frame_gate = FrameGate(self.node_cfg.get("frame_ack_timeout", 2.0))
 
     # ------------------------------------------------------------------------------ setup
     def start(self):
@@ -61,6 +66,10 @@ class SimInterface:
         self.tf = tf2_ros.TransformBroadcaster()
         self.gripper = GripperActionInterface(self.world.gripper, ns="/franka_gripper")
         rospy.Subscriber(cfg["equilibrium_pose_topic"], PoseStamped, self._on_pose, queue_size=1)
+        if self.frame_gate is not None:
+            self._ack_sub = rospy.Subscriber(
+                cfg["frame_ack_topic"], Header, self._on_frame_done, queue_size=10
+            )
         rospy.Service("/sim/reset", ResetSim, self._on_reset)
         rospy.Service("/sim/pause", SetBool, self._on_pause)
         rospy.Service("/sim/step", StepSim, self._on_step)
@@ -81,6 +90,9 @@ class SimInterface:
     def _on_pose(self, msg):
         with self._pose_lock:
             self._latest_pose = msg  # latest wins
+
+    def _on_frame_done(self, msg):
+        self.frame_gate.done(msg.stamp.to_sec())
 
     def _call(self, kind, payload, timeout=120.0):
         reply = queue.Queue(maxsize=1)
@@ -264,6 +276,21 @@ class SimInterface:
             pts.confidence.append(1.0 if vis else 0.0)
         self.points_pub.publish(pts)
         self._publish_state(gt, stamp)
+        self._wait_for_consumer(stamp)
+
+    def _wait_for_consumer(self, stamp):
+        """Frame pacing: hold sim time until perception reports this frame done (if it runs)."""
+        if self.frame_gate is None or not self._ack_sub.get_num_connections():
+            return
+        was_engaged = self.frame_gate.engaged
+        if not self.frame_gate.wait(stamp.to_sec()) and was_engaged:
+            rospy.logwarn(
+                "sim_node: no %s for the frame at %.3f s within %.1f s wall: running on without "
+                "pacing until the next one",
+                self.node_cfg["frame_ack_topic"],
+                stamp.to_sec(),
+                self.frame_gate.timeout,
+            )
 
     def _publish_marker(self, now):
         """The object's current mesh as a triangle list in the world frame (for rviz)."""

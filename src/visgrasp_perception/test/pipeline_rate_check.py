@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """rostest: camera -> pipeline_node (offline backends) -> TrackedPoints at >= min_rate Hz of sim
 time, stamped with image stamps, one epoch per start; empty prompt refused; stop stops. With
-~every_frame (the simulator's frame pacing), no image in the window goes without its points."""
+~every_frame (the simulator's frame pacing), no image in the window goes without its points;
+every tracked frame is also reported on /perception/frame_done."""
 
 import sys
 import threading
@@ -11,6 +12,7 @@ import unittest
 import rospy
 import rostest
 from sensor_msgs.msg import Image
+from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
 from visgrasp_msgs.msg import TrackedPoints
@@ -22,6 +24,8 @@ class PipelineRate(unittest.TestCase):
         self.lock = threading.Lock()
         self.points = []
         self.image_stamps = set()
+        self.done_stamps = set()
+        rospy.Subscriber("/perception/frame_done", Header, self.on_done, queue_size=100)
         rospy.Subscriber(
             "/perception/tracked_points", TrackedPoints, self.on_points, queue_size=100
         )
@@ -33,6 +37,10 @@ class PipelineRate(unittest.TestCase):
     def on_points(self, msg):
         with self.lock:
             self.points.append(msg)
+
+    def on_done(self, msg):
+        with self.lock:
+            self.done_stamps.add(msg.stamp.to_nsec())
 
     def on_image(self, msg):
         with self.lock:
@@ -80,6 +88,10 @@ class PipelineRate(unittest.TestCase):
             window = [s for s in images if tracked and min(tracked) <= s <= max(tracked)]
             missed = sorted(set(window) - tracked)
             self.assertFalse(missed, f"{len(missed)} of {len(window)} frames had no points")
+        time.sleep(0.2)
+        with self.lock:
+            unanswered = {m.header.stamp.to_nsec() for m in msgs} - self.done_stamps
+        self.assertFalse(unanswered, f"{len(unanswered)} tracked frames not on frame_done")
         visible = sum(sum(m.visible) for m in msgs) / (k * len(msgs))
         self.assertGreater(visible, 0.5)
         self.assertTrue(self.stop().success)

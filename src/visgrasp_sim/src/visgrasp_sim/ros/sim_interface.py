@@ -43,8 +43,8 @@ class SimInterface:
         self._latest_pose = None
         self.frame_gate = None
         self._ack_sub = None
-        if self.node_cfg.get("frame_ack_topic"):
-            self.frame_gate = FrameGate(self.node_cfg.get("frame_ack_timeout", 2.0))
+        if self.node_cfg["frame_ack_topic"]:
+            self.frame_gate = FrameGate(self.node_cfg["frame_ack_timeout"])
 
     # ------------------------------------------------------------------------------ setup
     def start(self):

@@ -7,8 +7,9 @@ visual_latency (100 ms perception latency), visual_franka (franka gripper timing
 methods that shares a stack configuration runs in a child process with its own roslaunch/master.
 
 usage (after sourcing the devel space, with the venv python):
-  grasp_benchmark.py [--n 20] [--objects bottle,lettuce,...] [--methods visual,fixed_width,...]
-                     [--out results/bench] [--center] [--bag]
+  grasp_benchmark.py [--n 20] [--first-trial 0] [--objects bottle,lettuce,...]
+                     [--methods visual,fixed_width,...] [--out results/bench] [--center] [--bag]
+Trial k uses seed 1000 k + 17: `--first-trial 2 --n 1` reruns the third trial alone.
 Writes OUT/grasp_benchmark.json and OUT/grasp_benchmark.md and prints the table; with --bag also
 OUT/GROUP.bag per stack group (`rosrun visgrasp_control plot_run OUT/nominal.bag` plots each goal).
 Success = the goal succeeded and the object was lifted and placed within tolerance.
@@ -91,7 +92,7 @@ def run_group(args) -> int:
     for method in methods:
         rospy.set_param("/pick_and_place_server/grasp_method", METHODS[method][1])
         for name in args.objects.split(","):
-            for trial in range(args.n):
+            for trial in range(args.first_trial, args.first_trial + args.n):
                 seed = 1000 * trial + 17
                 ok, message = runner.reset(name, seed, **JITTER)
                 if not ok:
@@ -145,7 +146,7 @@ def run_calibrations(args, runner) -> int:
     rows = []
     rospy.set_param("/pick_and_place_server/grasp_method", "visual")
     for name in args.objects.split(","):
-        for trial in range(args.n):
+        for trial in range(args.first_trial, args.first_trial + args.n):
             ok, message = runner.reset(name, 1000 * trial + 17)
             if not ok:
                 print(f"bench: reset {name} failed: {message}", file=sys.stderr)
@@ -209,6 +210,8 @@ def launch_group(group: str, args, part: str) -> list[dict]:
             part,
             "--n",
             str(args.n),
+            "--first-trial",
+            str(args.first_trial),
             "--objects",
             args.objects,
             "--methods",
@@ -278,6 +281,9 @@ def table(rows: list[dict], methods: list[str], objects: list[str]) -> tuple[str
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=20)
+    parser.add_argument(
+        "--first-trial", type=int, default=0, help="trial k uses seed 1000 k + 17 (rerun one)"
+    )
     parser.add_argument("--objects", default=DEFAULT_OBJECTS)
     parser.add_argument("--methods", default=",".join(METHODS))
     parser.add_argument("--out", default=os.path.join(ROOT, "results", "bench"))
@@ -293,8 +299,10 @@ def main() -> int:
     parser.add_argument("--part", default="", help=argparse.SUPPRESS)
     args = parser.parse_args()
     unknown = [m for m in args.methods.split(",") if m not in METHODS]
-    if unknown or args.n < 1:
-        parser.error(f"unknown methods {unknown}" if unknown else "--n must be >= 1")
+    if unknown or args.n < 1 or args.first_trial < 0:
+        parser.error(
+            f"unknown methods {unknown}" if unknown else "--n must be >= 1, --first-trial >= 0"
+        )
     args.out = os.path.abspath(args.out)
     os.makedirs(args.out, exist_ok=True)
     if args.group:

@@ -34,6 +34,8 @@ free_windup_margin: 0.006   # [m] windup_margin until contact (D >= d_min): clos
                             # 2x faster; an overshoot there squeezes nothing; 0 = off
 max_reopen: 0.003           # [m] after contact: at most this above the narrowest measured width
                             # (the law re-opening while the arm lifts let a mozzarella drop)
+max_squeeze: 0.25           # after contact never below 75 % of the width at contact: a slippery
+                            # ball the law could not hold at 51 mm was crushed to 37 mm (48 %)
 min_visible_points: 3
 converge_window: 15
 converge_sf_tolerance: 0.005

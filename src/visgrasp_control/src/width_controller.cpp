@@ -47,6 +47,7 @@ const NumericField kFields[] = {
     {"release_margin", &LawParams::release_margin, nullptr},
     {"free_windup_margin", &LawParams::free_windup_margin, nullptr},
     {"max_reopen", &LawParams::max_reopen, nullptr},
+    {"max_squeeze", &LawParams::max_squeeze, nullptr},
     {"min_visible_points", nullptr, &LawParams::min_visible_points},
     {"converge_window", nullptr, &LawParams::converge_window},
     {"converge_sf_tolerance", &LawParams::converge_sf_tolerance, nullptr},
@@ -99,6 +100,8 @@ void validateParams(const LawParams& p) {
   requireNonNegative("release_margin", p.release_margin);
   requireNonNegative("free_windup_margin", p.free_windup_margin);
   requireNonNegative("max_reopen", p.max_reopen);
+  requireNonNegative("max_squeeze", p.max_squeeze);
+  if (p.max_squeeze >= 1.0) reject("max_squeeze", p.max_squeeze, "must be < 1");
   if (p.min_visible_points < Procrustes::kMinPoints) {
     reject("min_visible_points", p.min_visible_points, "must be >= 3");
   }
@@ -188,13 +191,14 @@ void WidthController::reset(double initial_width) {
   filtered_d_ = 0.0;
   contact_seen_ = false;
   narrowest_since_contact_ = std::numeric_limits<double>::infinity();
+  contact_width_ = std::numeric_limits<double>::quiet_NaN();
   have_stamp_ = false;
   sf_window_fill_ = 0;
   sf_window_next_ = 0;
 }
 
 bool WidthController::updateConvergence(double scaling_factor, double dissimilarity, double d_ref,
-                                        bool reopen_capped) {
+                                        bool reopen_capped, bool squeeze_limited) {
   const int size = static_cast<int>(sf_window_.size());
   sf_window_[sf_window_next_] = scaling_factor;
   sf_window_next_ = (sf_window_next_ + 1) % size;
@@ -205,6 +209,8 @@ bool WidthController::updateConvergence(double scaling_factor, double dissimilar
   if (params_.mode == GraspMode::kRigid) return true;
   // Pinned at the re-open cap with D above D_ref: the law can do no more, the grasp is settled.
   if (reopen_capped && dissimilarity > d_ref) return true;
+  // Held at the squeeze floor with D below D_ref and s_f steady: squeezing more is not allowed.
+  if (squeeze_limited && dissimilarity < d_ref) return true;
   return std::abs(dissimilarity - d_ref) <=
          params_.converge_d_tolerance * std::max(std::abs(d_ref), 1e-12);
 }
@@ -232,7 +238,7 @@ ControlOutput WidthController::process(double stamp, const PointView& points) {
     out.scaling_factor = 1.0;
     out.d_ref = referenceDissimilarity(params_, 1.0);
     out.used_points = points.count;
-    out.converged = updateConvergence(1.0, 0.0, out.d_ref, false);
+    out.converged = updateConvergence(1.0, 0.0, out.d_ref, false, false);
     return out;
   }
 
@@ -257,9 +263,13 @@ ControlOutput WidthController::process(double stamp, const PointView& points) {
   const double d_ref = referenceDissimilarity(params_, sf);
 
   bool reopen_capped = false;
+  bool squeeze_limited = false;
   if (params_.mode == GraspMode::kDeformable) {
     law_width_ = deformableWidth(params_, law_width_, d, sf);
-    if (d >= params_.d_min) contact_seen_ = true;
+    if (d >= params_.d_min && !contact_seen_) {
+      contact_seen_ = true;
+      contact_width_ = std::isfinite(measured_width_) ? measured_width_ : output_width_;
+    }
     // Anti-windup: while the fingers lag (hand latency, object resisting) the law must not run
     // away from them: closing by more than windup_margin, opening (the risky direction, a drop)
     // by more than release_margin. Inactive while the fingers are within the margins. Before
@@ -280,8 +290,15 @@ ControlOutput WidthController::process(double stamp, const PointView& points) {
         reopen_capped = params_.max_reopen > 0.0 && law_width_ > cap;
         if (reopen_capped) law_width_ = cap;
       }
-      law_width_ = clampWidth(params_, law_width_);
     }
+    // A soft object that will not follow the hand at this squeeze is not squeezed further (the
+    // task regrasps it): the law never closes below (1 - max_squeeze) x the width at contact.
+    if (params_.max_squeeze > 0.0 && std::isfinite(contact_width_)) {
+      const double floor = (1.0 - params_.max_squeeze) * contact_width_;
+      squeeze_limited = law_width_ <= floor;
+      law_width_ = std::max(law_width_, floor);
+    }
+    law_width_ = clampWidth(params_, law_width_);
   } else {
     law_width_ = rigidWidth(params_, sf);
   }
@@ -301,7 +318,8 @@ ControlOutput WidthController::process(double stamp, const PointView& points) {
   out.d_ref = d_ref;
   out.width = output_width_;
   out.used_points = signals.used_points;
-  out.converged = updateConvergence(sf, d, d_ref, reopen_capped);
+  out.squeeze_limited = squeeze_limited;
+  out.converged = updateConvergence(sf, d, d_ref, reopen_capped, squeeze_limited);
   return out;
 }
 

@@ -57,6 +57,7 @@ class FakeWorld:
         self.stall_in_phase: str | None = None  # the arm stops following in this task phase
         self.scaling_wobble = 0.0  # s_f amplitude while grasping: the object does not follow
         self.publish_states = True
+        self.squeeze_limited = False  # reported by the fake controller in every state
         self.dissimilarity = 62.0  # >= 0.8 x the reference 75: the dwell ends on settling
         self.closed_width = 0.02
         self.configured_d_min = 10.0
@@ -207,6 +208,7 @@ class FakeWorld:
             measured_width=self.width,
             status=status,
             fault=fault,
+            squeeze_limited=self.squeeze_limited,
         )
 
     def _publish_points(self, scaling):

@@ -328,6 +328,13 @@ def test_object_left_behind_in_the_slow_lift_is_grasped_again(tmp_path):
     task, _ = make_task(world, tmp_path, timeouts=timeouts)
     result = task.run(Goal("lettuce"))
     assert result.success and result.regrasps == 0, result.reason
+    # The same, but the law is held at its squeeze floor: it can tighten no more, a slip.
+    world = left_behind_world(80.0)
+    world.squeeze_limited = True
+    task, _ = make_task(world, tmp_path, timeouts=timeouts, regrasp={"attempts": 0})
+    result = task.run(Goal("lettuce"))
+    assert result.reason.startswith("slip_detected: the object stayed behind in the slow lift")
+    assert "at the squeeze limit" in result.reason
     # Rigid mode: a falling s_f is how the law closes the fingers, not a slip.
     world = left_behind_world(200.0)
     task, _ = make_task(world, tmp_path, timeouts=timeouts)

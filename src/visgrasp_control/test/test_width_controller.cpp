@@ -71,6 +71,7 @@ TEST(Laws, PaperDefaults) {
   EXPECT_EQ(p.release_margin, 0.0);
   EXPECT_EQ(p.free_windup_margin, 0.0);
   EXPECT_EQ(p.max_reopen, 0.0);
+  EXPECT_EQ(p.max_squeeze, 0.0);
   EXPECT_NO_THROW(vc::validateParams(p));
 }
 
@@ -275,6 +276,47 @@ TEST(Controller, MaxReopenCapsOpeningAfterContact) {
   EXPECT_GT(width, 0.06);
 }
 
+TEST(Controller, MaxSqueezeHoldsTheLawAboveAFractionOfTheContactWidth) {
+  vc::LawParams p;  // deformable, D_ref = 75 + 500 (1 - s_f): s_f 0.8 keeps the law closing
+  p.max_squeeze = 0.25;
+  p.w_initial = 0.07;
+  vc::WidthController c(p);
+  c.process(0.0, view(scaledSquare(1.0)));
+  double stamp = 0.0;
+  vc::ControlOutput out;
+  c.setMeasuredWidth(0.07);
+  for (int i = 0; i < 5; ++i) out = c.process(stamp += 0.1, view(scaledSquare(1.0)));
+  EXPECT_FALSE(c.contactSeen());  // no contact yet: no floor
+  EXPECT_FALSE(out.squeeze_limited);
+  c.setMeasuredWidth(0.06);  // the fingers touch at 60 mm: D >= d_min from here
+  const std::vector<double> squashed = {0, 0, 1, 0, 1, 0.4, 0, 0.4};  // D = 1000 / ... >= 10
+  const std::vector<double> receding = {0, 0, 0.8, 0, 0.8, 0.8, 0, 0.8};
+  out = c.process(stamp += 0.1, view(squashed));
+  ASSERT_TRUE(c.contactSeen());
+  const vc::ControlOutput first = c.process(stamp += 0.1, view(receding));
+  EXPECT_GT(first.d_ref, first.dissimilarity);  // the paper's law keeps closing ...
+  for (int i = 0; i < 500; ++i) out = c.process(stamp += 0.1, view(receding));
+  EXPECT_NEAR(out.width, 0.045, 1e-12);  // ... to 75 % of the contact width, not w_min
+  EXPECT_TRUE(out.squeeze_limited);
+  EXPECT_TRUE(out.converged);  // held there, s_f steady: the law can do no more
+  c.reset(0.07);               // a new grasp measures its own contact width
+  c.process(stamp += 0.1, view(scaledSquare(1.0)));
+  c.setMeasuredWidth(0.04);
+  c.process(stamp += 0.1, view(squashed));
+  for (int i = 0; i < 500; ++i) out = c.process(stamp += 0.1, view(receding));
+  EXPECT_NEAR(out.width, 0.03, 1e-12);
+  vc::LawParams off;  // max_squeeze 0: the paper's law closes to w_min
+  off.w_initial = 0.07;
+  vc::WidthController paper(off);
+  paper.process(0.0, view(scaledSquare(1.0)));
+  paper.setMeasuredWidth(0.06);
+  paper.process(0.1, view(squashed));
+  stamp = 0.1;
+  for (int i = 0; i < 500; ++i) out = paper.process(stamp += 0.1, view(receding));
+  EXPECT_NEAR(out.width, off.w_min, 1e-12);
+  EXPECT_FALSE(out.squeeze_limited);
+}
+
 TEST(Controller, ReleaseMarginLimitsCommandAboveMeasuredWidth) {
   vc::LawParams p;  // deformable, D_ref = 75: a large D opens the law
   p.release_margin = 0.002;
@@ -385,6 +427,9 @@ TEST(Params, InvalidValuesNameTheParameter) {
       {"release_margin", -0.001},
       {"free_windup_margin", -0.001},
       {"max_reopen", -0.001},
+      {"max_squeeze", -0.1},
+      {"max_squeeze", 1.0},
+      {"max_squeeze", kNan},
       {"min_visible_points", 2},
       {"converge_window", 1},
       {"converge_sf_tolerance", -1},

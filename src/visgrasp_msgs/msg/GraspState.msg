@@ -19,6 +19,9 @@ float64 dissimilarity
 float64 reference_dissimilarity
 float64 scaling_factor
 
+# Deformable law held at its max_squeeze floor (never below a fraction of the contact width).
+bool squeeze_limited
+
 # Gripper opening in metres.
 float64 commanded_width
 float64 measured_width

@@ -38,6 +38,8 @@ struct LawParams {
   double free_windup_margin = 0.0;
   // [m] deformable, after contact: never above the narrowest measured width + this; 0 = off
   double max_reopen = 0.0;
+  // deformable, after contact: never below (1 - this) x the measured width at contact; 0 = off
+  double max_squeeze = 0.0;
   int min_visible_points = 3;            // frames with fewer visible points are rejected
   int converge_window = 15;              // [frames] window of the convergence test
   double converge_sf_tolerance = 0.005;  // max - min of s_f over the window
@@ -69,6 +71,7 @@ struct ControlOutput {
   double width = 0.0;  // commanded width; on error the previous one
   int used_points = 0;
   bool converged = false;
+  bool squeeze_limited = false;  // deformable law held at the max_squeeze floor this frame
 };
 
 // One grasp: the first valid frame sets G0, every later frame runs the selected law.
@@ -96,9 +99,10 @@ class WidthController {
   const Procrustes& procrustes() const { return procrustes_; }
 
  private:
-  // reopen_capped: this frame the law wanted to open past max_reopen.
+  // reopen_capped / squeeze_limited: this frame the law wanted to open past max_reopen / close
+  // past the max_squeeze floor.
   bool updateConvergence(double scaling_factor, double dissimilarity, double d_ref,
-                         bool reopen_capped);
+                         bool reopen_capped, bool squeeze_limited);
 
   LawParams params_;
   Procrustes procrustes_;
@@ -109,6 +113,8 @@ class WidthController {
   // D reached d_min since G0 (the fingers touch the object); narrowest measured width since.
   bool contact_seen_ = false;
   double narrowest_since_contact_ = std::numeric_limits<double>::infinity();
+  // Measured finger width when contact was first seen (NaN: unknown then).
+  double contact_width_ = std::numeric_limits<double>::quiet_NaN();
   double last_stamp_ = 0.0;       // last valid frame (for dt)
   double last_seen_stamp_ = 0.0;  // last frame with a usable stamp (for ordering)
   bool have_stamp_ = false;

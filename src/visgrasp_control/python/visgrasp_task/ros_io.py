@@ -143,6 +143,7 @@ class RosTaskIO:
                 measured_width=msg.measured_width,
                 status=msg.status,
                 fault=msg.fault,
+                squeeze_limited=msg.squeeze_limited,
             )
 
     def _on_points(self, msg: TrackedPoints) -> None:

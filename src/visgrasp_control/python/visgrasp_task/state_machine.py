@@ -92,6 +92,7 @@ class GraspSnapshot:
     measured_width: float
     status: str = ""
     fault: str = ""
+    squeeze_limited: bool = False  # the deformable law is held at its max_squeeze floor
 
 
 @dataclass
@@ -340,14 +341,19 @@ class GraspMonitor:
             self.dissimilarities.append(state.dissimilarity)
         # Rising with the hand, a held object keeps its image size; one left behind recedes. While
         # D tracks D_ref the law tightens on it (D_ref grows with 1 - s_f); once the view change
-        # lifts D well above D_ref, the law opens instead: the object stays behind, a slip.
+        # lifts D well above D_ref, the law opens instead: the object stays behind, a slip. So
+        # it does when the law may squeeze no more (its max_squeeze floor) and s_f still falls.
         sf, d, d_ref = state.scaling_factor, state.dissimilarity, state.reference_dissimilarity
         too_low = (
             self.lifting
             and sf < 1.0 - self.config.slip.drop
-            and d > self.config.slip.behind_d_ratio * d_ref
+            and (d > self.config.slip.behind_d_ratio * d_ref or state.squeeze_limited)
         )
-        detail = f"the object stayed behind in the slow lift (s_f {sf:.3f}, D {d:.0f}/{d_ref:.0f})"
+        limit = ", at the squeeze limit" if state.squeeze_limited else ""
+        detail = (
+            f"the object stayed behind in the slow lift (s_f {sf:.3f}, D {d:.0f}/{d_ref:.0f}"
+            f"{limit})"
+        )
         self.behind.update(too_low, detail)
         if state.phase == PHASE_CONVERGED:
             self.converged_count += 1

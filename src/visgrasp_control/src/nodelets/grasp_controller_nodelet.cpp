@@ -82,6 +82,7 @@ LawParams lawFromConfig(const Config& c, GraspMode mode) {
   p.release_margin = c.release_margin;
   p.free_windup_margin = c.free_windup_margin;
   p.max_reopen = c.max_reopen;
+  p.max_squeeze = c.max_squeeze;
   p.min_visible_points = c.min_visible_points;
   p.converge_window = c.converge_window;
   p.converge_sf_tolerance = c.converge_sf_tolerance;
@@ -391,6 +392,7 @@ void GraspControllerNodelet::publishState(const ros::Time& stamp, const ControlO
   state->scaling_factor = have_signals ? shown.scaling_factor : 1.0;
   state->reference_dissimilarity =
       referenceDissimilarity(controller_.params(), have_signals ? shown.scaling_factor : 1.0);
+  state->squeeze_limited = have_signals && shown.squeeze_limited;
   state->commanded_width = controller_.width();
   const std::optional<double> measured = hand_->measuredWidth();
   state->measured_width = measured ? *measured : std::nan("");

@@ -17,6 +17,7 @@ from visgrasp_task.state_machine import (
     PickAndPlaceTask,
     ScalingWatch,
     StiffnessEstimate,
+    TaskFailure,
     TrackedFrame,
 )
 
@@ -645,6 +646,31 @@ def test_slip_watch_skips_frames_with_another_point_count():
     assert np.isnan(watch.last_scaling)
     watch.update(TrackedFrame(3, 1, square * 0.95, np.ones(4, dtype=bool)))
     assert watch.last_scaling == pytest.approx(0.95)
+
+
+def test_slip_watch_needs_the_object_to_shrink_along_both_image_axes():
+    watch = ScalingWatch(config_from_dict({}))
+    visible = np.ones(4, dtype=bool)
+    square = np.array([[0.0, 0.0], [40.0, 0.0], [40.0, 40.0], [0.0, 40.0]])
+    watch.update(TrackedFrame(1, 1, square, visible))
+    # Swinging in the grip: the rows close up by 20 %, the columns keep their extent.
+    for seq in range(2, 12):
+        watch.update(TrackedFrame(seq, 1, square * [1.0, 0.8], visible))
+        assert watch.last_scaling == pytest.approx(1.0)
+    # Receding: both axes shrink; the less shrunk one (0.85) is the verdict, a slip in 4 frames.
+    with pytest.raises(TaskFailure, match="fell to 0.850"):
+        for seq in range(12, 20):
+            watch.update(TrackedFrame(seq, 1, square * [0.85, 0.8], visible))
+    # Points nearly on a line: the thin axis is left out, the long one decides.
+    watch = ScalingWatch(config_from_dict({}))
+    line = np.array([[0.0, 0.0], [40.0, 1.0], [80.0, 0.0], [120.0, 1.0]])
+    watch.update(TrackedFrame(1, 1, line, visible))
+    watch.update(TrackedFrame(2, 1, line * [0.9, 3.0], visible))
+    assert watch.last_scaling == pytest.approx(0.9)
+    watch.update(TrackedFrame(3, 1, np.full((4, 2), np.nan), visible))
+    assert watch.last_scaling == pytest.approx(0.9)  # non-finite frame: no verdict
+    with pytest.raises(ConfigError, match="axis_min_share"):
+        config_from_dict({"slip": {"axis_min_share": 0.0}})
 
 
 def test_shipped_task_yaml_is_a_valid_config():

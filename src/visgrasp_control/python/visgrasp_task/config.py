@@ -52,6 +52,9 @@ class SlipDetection:
     frames: int = 4  # consecutive frames beyond the drop
     # In the slow lift, s_f below 1 - drop with D above this x D_ref: the object stays behind.
     behind_d_ratio: float = 1.5
+    # Held object (law stopped): scaling per image axis, the least shrunk one counts; an axis
+    # whose reference extent is below this share of the other's is left out.
+    axis_min_share: float = 0.25
 
 
 @dataclass
@@ -224,6 +227,8 @@ class TaskConfig:
             raise ConfigError("slip.drop must be in (0, 1)")
         if not (math.isfinite(self.slip.behind_d_ratio) and self.slip.behind_d_ratio >= 1):
             raise ConfigError("slip.behind_d_ratio must be >= 1")
+        if not (0 < self.slip.axis_min_share <= 1):
+            raise ConfigError("slip.axis_min_share must be in (0, 1]")
         if not (math.isfinite(self.default_d_min) and self.default_d_min > 0):
             raise ConfigError("default_d_min must be positive")
         box = self.workspace

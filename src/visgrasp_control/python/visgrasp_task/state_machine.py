@@ -106,10 +106,18 @@ class TrackedFrame:
     frame_id: str = ""  # optical frame of the image
 
 
-def spread(points: np.ndarray) -> float:
-    """sqrt(sum_ij ||g_i - g_j||^2), the numerator of the paper's scaling factor."""
-    centred = points - points.mean(axis=0)
-    return float(np.sqrt(2.0 * len(points) * np.sum(centred**2)))
+def receding_scaling(reference: np.ndarray, points: np.ndarray, min_share: float) -> float:
+    """Image-size ratio of points vs reference (N, 2) for slip: the larger of the per-axis
+    spread ratios. An object slipping away from the camera shrinks along both image axes; one
+    swinging in the grip or squeezed shrinks along one. Axes whose reference spread is below
+    min_share of the wider one are not used. NaN when the reference has no extent."""
+    base = np.sqrt(np.sum((reference - reference.mean(axis=0)) ** 2, axis=0))
+    now = np.sqrt(np.sum((points - points.mean(axis=0)) ** 2, axis=0))
+    widest = float(np.max(base))
+    if not (widest > 1e-6 and np.all(np.isfinite(now))):
+        return float("nan")
+    usable = base >= min_share * widest
+    return float(np.max(now[usable] / base[usable]))
 
 
 class FingerWatch:
@@ -167,7 +175,8 @@ class ScalingWatch:
     """Task-side scaling factor of the tracked points against a reference set (slip watch).
 
     Used after convergence while the law is stopped (width held): a held object keeps its image
-    size, an object slipping out of the fingers recedes from the wrist camera and shrinks.
+    size, an object slipping out of the fingers recedes from the wrist camera and shrinks along
+    both image axes (see receding_scaling).
     """
 
     def __init__(self, config: TaskConfig):
@@ -190,10 +199,11 @@ class ScalingWatch:
         both = frame.visible & self.reference.visible
         if int(np.sum(both)) < self.config.min_points:
             return  # too few common points: no verdict this frame
-        base = spread(self.reference.pixels[both])
-        if not (base > 1e-6 and np.all(np.isfinite(frame.pixels[both]))):
+        scaling = receding_scaling(
+            self.reference.pixels[both], frame.pixels[both], self.config.slip.axis_min_share
+        )
+        if not math.isfinite(scaling):
             return
-        scaling = spread(frame.pixels[both]) / base
         self.last_scaling = scaling
         too_low = scaling < 1.0 - self.config.slip.drop
         self.low.update(too_low, f"scaling factor of the held object fell to {scaling:.3f}")

@@ -113,7 +113,7 @@ class WidthController {
   // D reached d_min since G0 (the fingers touch the object); narrowest measured width since.
   bool contact_seen_ = false;
   double narrowest_since_contact_ = std::numeric_limits<double>::infinity();
-  // Measured finger width when contact was first seen (NaN: unknown then).
+  // Finger width when contact was first seen (measured, else commanded); NaN before contact.
   double contact_width_ = std::numeric_limits<double>::quiet_NaN();
   double last_stamp_ = 0.0;       // last valid frame (for dt)
   double last_seen_stamp_ = 0.0;  // last frame with a usable stamp (for ordering)

@@ -21,6 +21,7 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
   <!-- pybullet (with pybullet_data and pybullet_utils) comes from the pinned venv
        (tools/requirements.txt), not from rosdep; the venv's numpy pin shadows python3-numpy. -->
   <test_depend>rostest</test_depend>

@@ -1,11 +1,13 @@
 """Real-time-factor benchmark of the Bullet world (prints a markdown table, never fails).
 
     python -m visgrasp_sim.bench [--seconds 4] [--resolution 320x240] [--objects bottle,mozzarella]
+                                 [--table-draw raycast,bullet]
 
 Each scene: reset, squeeze, slow 10 cm lift, with the wrist camera rendered (RGB + segmentation)
 and ground truth computed at the camera rate, as sim_node does. The real-time factor is sim time
 over wall time; "cpu RTF" uses this process's CPU time, which is less sensitive to other jobs on
-a shared machine.
+a shared machine. Each scene runs once per table drawing (`table.draw` in sim.yaml: the table
+ray-cast beneath TinyRenderer's frame, or drawn by TinyRenderer), so the two compare in one run.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from visgrasp_sim.world import World
+from visgrasp_sim.world import World, load_yaml_config
 
 TARGETS = {"rigid": 1.0, "soft": 0.3}
 
@@ -41,6 +43,7 @@ def run_scene(world, name, seconds, rate):
     wall, cpu, sim = time.perf_counter() - wall0, time.process_time() - cpu0, world.time - sim0
     return {
         "object": name,
+        "table": world.config["table"].get("draw", "raycast"),
         "kind": "soft" if spec.soft else "rigid",
         "sim": sim,
         "rtf": sim / wall,
@@ -57,34 +60,43 @@ def main(argv=None):
     parser.add_argument("--resolution", default="320x240")
     parser.add_argument("--rate", type=float, default=30.0)
     parser.add_argument("--objects", default="bottle,mozzarella")
+    parser.add_argument("--table-draw", default="raycast,bullet")
     args = parser.parse_args(argv)
     width, height = (int(v) for v in args.resolution.lower().split("x"))
+    draws = args.table_draw.split(",")
     rows = []
-    with World(camera_config={"width": width, "height": height, "rate": args.rate}) as world:
-        for name in args.objects.split(","):
-            rows.append(run_scene(world, name, args.seconds, args.rate))
+    for name in args.objects.split(","):
+        for draw in draws:
+            sim_config = load_yaml_config(None, "sim.yaml")
+            sim_config["table"]["draw"] = draw
+            camera = {"width": width, "height": height, "rate": args.rate}
+            with World(sim_config=sim_config, camera_config=camera) as world:
+                rows.append(run_scene(world, name, args.seconds, args.rate))
     print(
         f"### visgrasp_sim real-time factor ({width}x{height}, camera {args.rate:.0f} Hz, "
         f"{args.seconds:.1f} s sim per scene)\n"
     )
     print(
-        "| scene | kind | RTF (wall) | RTF (cpu) | target | RTF/target | render ms/frame "
+        "| scene | kind | table | RTF (wall) | RTF (cpu) | target | RTF/target | render ms/frame "
         "| physics ms/frame | lifted |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         target = TARGETS[r["kind"]]
         print(
-            f"| {r['object']} | {r['kind']} | {r['rtf']:.2f}x | {r['cpu_rtf']:.2f}x | "
-            f"{target:.1f}x | {r['rtf'] / target:.2f} | {r['render_ms']:.1f} | "
-            f"{r['physics_ms']:.1f} | {r['lifted']} |"
+            f"| {r['object']} | {r['kind']} | {r['table']} | {r['rtf']:.2f}x | "
+            f"{r['cpu_rtf']:.2f}x | {target:.1f}x | {r['rtf'] / target:.2f} | "
+            f"{r['render_ms']:.1f} | {r['physics_ms']:.1f} | {r['lifted']} |"
         )
-    if len(rows) > 1:
-        base = rows[0]
-        print(
-            f"\nRelative to {base['object']}: "
-            + ", ".join(f"{r['object']} {r['rtf'] / base['rtf']:.2f}" for r in rows[1:])
-        )
+    if len(draws) > 1:
+        print(f"\nRTF relative to table drawn by {draws[-1]}:")
+        for name in args.objects.split(","):
+            scene = {r["table"]: r for r in rows if r["object"] == name}
+            base = scene[draws[-1]]
+            print(
+                f"- {name}: "
+                + ", ".join(f"{d} {scene[d]['rtf'] / base['rtf']:.2f}" for d in draws[:-1])
+            )
     return 0
 
 

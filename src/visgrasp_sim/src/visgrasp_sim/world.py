@@ -63,6 +63,7 @@ from pybullet_utils import bullet_client
 from visgrasp_sim import catalogue as cat
 from visgrasp_sim import gripper as gl
 from visgrasp_sim import tetmesh, textures
+from visgrasp_sim.backdrop import TableBackdrop
 from visgrasp_sim.fileio import atomic_write
 from visgrasp_sim.groundtruth import PinholeCamera, matrix_to_quat, pose_matrix, quat_to_matrix
 
@@ -217,6 +218,7 @@ class World:
         self.robot = None
         self._resets = 0
         self._asset_dir = None
+        self._backdrop = None  # ray-cast table (config table.draw), built at the first reset
 
     # ----------------------------------------------------------------------------- scene
     def reset(
@@ -318,16 +320,53 @@ class World:
         # Visual: only the top face (a box costs TinyRenderer ~3 full-screen triangle pairs).
         png = os.path.join(self.assets_dir, "table.png")
         quad = os.path.join(self.assets_dir, "table_top.obj")
+        draw = t.get("draw", "raycast")
+        if draw not in ("raycast", "bullet"):
+            raise ValueError(f"table.draw must be raycast or bullet, got {draw!r}")
+        tile = 2 * max(half[0], half[1])
         if not os.path.exists(quad):
             textures.write_png(png, textures.make_texture(t["texture"], 256))
             hx, hy, hz = half
             corners = np.array([[-hx, -hy, hz], [hx, -hy, hz], [hx, hy, hz], [-hx, hy, hz]])
-            tetmesh.write_obj(corners, np.array([[0, 1, 2], [0, 2, 3]]), quad, tile=2 * max(hx, hy))
+            tetmesh.write_obj(corners, np.array([[0, 1, 2], [0, 2, 3]]), quad, tile=tile)
         vis = p.createVisualShape(pybullet.GEOM_MESH, fileName=quad, rgbaColor=[1, 1, 1, 1])
         self.table = p.createMultiBody(0, col, vis, center)
         p.changeVisualShape(self.table, -1, textureUniqueId=p.loadTexture(png))
         p.changeDynamics(self.table, -1, lateralFriction=0.6)
         self.table_top = center[2] + half[2]
+        if draw == "bullet":
+            self._backdrop = None
+            return
+        if self._backdrop is None:
+            self._backdrop = TableBackdrop(
+                textures.make_texture(t["texture"], 256),
+                center[:2],
+                half[:2],
+                self.table_top,
+                tile,
+                self.camera,
+            )
+            self._calibrate_backdrop(center)
+        p.changeVisualShape(self.table, -1, rgbaColor=[1, 1, 1, 0])  # TinyRenderer skips it
+
+    def _calibrate_backdrop(self, center):
+        """TinyRenderer's lighting gain for the ray-cast table, from one frame of the table alone
+        seen from 25 cm above its centre (the scene holds only the table at this point)."""
+        cam = self.camera
+        world_from_optical = np.eye(4)
+        world_from_optical[:3, :3] = np.diag([1.0, -1.0, -1.0])  # optical z straight down
+        world_from_optical[:3, 3] = [center[0], center[1], self.table_top + 0.25]
+        _, _, rgba, _, seg = self._p.getCameraImage(
+            cam.width,
+            cam.height,
+            viewMatrix=cam.view_matrix(world_from_optical),
+            projectionMatrix=cam.projection_matrix(),
+            renderer=pybullet.ER_TINY_RENDERER,
+            shadow=0,
+        )
+        rgb = np.asarray(rgba, np.uint8).reshape(cam.height, cam.width, 4)[..., :3]
+        seg = np.asarray(seg).reshape(cam.height, cam.width)
+        self._backdrop.fit_gain(rgb, seg == self.table, world_from_optical)
 
     def _build_robot(self):
         p, r = self._p, self.config["robot"]
@@ -614,22 +653,27 @@ class World:
     def render(self, segmentation=True) -> Frame:
         cam = self.camera
         flags = 0 if segmentation else pybullet.ER_NO_SEGMENTATION_MASK
+        world_from_optical = self.camera_pose()
         _, _, rgba, zbuf, seg = self._p.getCameraImage(
             cam.width,
             cam.height,
-            viewMatrix=cam.view_matrix(self.camera_pose()),
+            viewMatrix=cam.view_matrix(world_from_optical),
             projectionMatrix=cam.projection_matrix(),
             renderer=pybullet.ER_TINY_RENDERER,
             shadow=0,
             flags=flags,
         )
         rgba = np.asarray(rgba, np.uint8).reshape(cam.height, cam.width, 4)
-        depth = cam.depth_from_buffer(np.asarray(zbuf, float).reshape(cam.height, cam.width))
+        zbuf = np.asarray(zbuf, float).reshape(cam.height, cam.width)
+        depth = cam.depth_from_buffer(zbuf)
+        rgb = np.ascontiguousarray(rgba[..., :3])
+        if self._backdrop is not None:
+            self._backdrop.fill(rgb, depth, zbuf, world_from_optical)
         mask = np.zeros((cam.height, cam.width), np.uint8)
         if segmentation:
             seg = np.asarray(seg).reshape(cam.height, cam.width)
             mask[(seg & ((1 << 24) - 1)) == self.object] = 255
-        return Frame(np.ascontiguousarray(rgba[..., :3]), mask, depth, self.time)
+        return Frame(rgb, mask, depth, self.time)
 
     # ----------------------------------------------------------------------------- ground truth
     def _object_points_world(self):

@@ -69,8 +69,9 @@ slip: {drop: 0.12, frames: 4,              # s_f fall = slip; a held soft ball s
        axis_min_share: 0.25}               # held: per image axis, the least shrunk counts
 # Slipped in the slow lift or the lift off the table: open where it is, back down, grasp again
 # from open with D_min (the law's reference) x d_min_factor, at most `attempts` times (0: end
-# with slip_detected).
-regrasp: {attempts: 1, d_min_factor: 1.5}
+# with slip_detected). Grasps after the first use the controller's max_squeeze = max_squeeze
+# (0: unchanged): a croissant held at the first grasp's floor (25 %) was not lifted.
+regrasp: {attempts: 1, d_min_factor: 1.5, max_squeeze: 0.35}
 # Calibration trial (the paper's upward trial): the controller's D_min ramps from start_d_min at
 # d_min_rate [1/s] while the arm lifts; D over the first `window` frames with s_f steady is D_min.
 calibration: {store_path: ~/.ros/visgrasp/calibration.json, window: 15, max_d_min: 500.0,

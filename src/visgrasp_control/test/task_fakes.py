@@ -68,6 +68,8 @@ class FakeWorld:
         self.seq = 0
         self.state: GraspSnapshot | None = None
         self.points: TrackedFrame | None = None
+        self.grasp_started = False
+        self.points_lost_above_z: float | None = None  # perception loses every point up there
         self.next_frame = 0.0
         self.tracking = False
 
@@ -127,6 +129,7 @@ class FakeWorld:
 
     def controller_start(self, mode, object_text, d_min, initial_width):
         self.controller_calls.append(("start", mode, object_text, d_min))
+        self.grasp_started = True
         self.started_d_min = d_min
         self.controller_phase = PHASE_WAITING
         self.controller_mode = mode
@@ -143,10 +146,10 @@ class FakeWorld:
         self.controller_phase = PHASE_IDLE
         return True, ""
 
-    def controller_set_d_min(self, d_min):
-        self.controller_calls.append(("set_d_min", d_min))
-        if d_min is not None:
-            self.configured_d_min = d_min
+    def controller_set_param(self, name, value):
+        self.controller_calls.append((f"set_{name}", value))
+        if name == "d_min" and value is not None:
+            self.configured_d_min = value
         return True, ""
 
     def grasp_state(self):
@@ -214,7 +217,9 @@ class FakeWorld:
     def _publish_points(self, scaling):
         if not self.tracking:
             return
-        if self.object_points is None or self.controller_phase != PHASE_IDLE:
+        # The object's own points until a grasp starts; from then on the held square (the fake
+        # object does not move with the hand).
+        if self.object_points is None or self.grasp_started:
             square = np.array([[-20.0, -20.0], [20.0, -20.0], [20.0, 20.0], [-20.0, 20.0]])
             pixels, visible = 180 + scaling * square, np.ones(4, dtype=bool)
         else:
@@ -223,4 +228,9 @@ class FakeWorld:
             image = local @ self.CAMERA_MATRIX.T
             visible = local[:, 2] > 0
             pixels = image[:, :2] / np.where(visible, image[:, 2], 1.0)[:, None]
+        if (
+            self.points_lost_above_z is not None
+            and self.hand.position[2] > self.points_lost_above_z
+        ):
+            visible = np.zeros(len(pixels), dtype=bool)
         self.points = TrackedFrame(self.seq, self.epoch, pixels, visible, "camera_optical_frame")

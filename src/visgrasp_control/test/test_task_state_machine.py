@@ -297,6 +297,29 @@ def test_slip_in_the_lift_is_grasped_again_firmer(tmp_path):
     assert "grasped again after: slip_detected" in result.reason_detail
     second = [c for c in world.controller_calls if c[0] == "start"][1]
     assert second[3] == pytest.approx(15.0)
+    # No regrasp squeeze bound configured: the controller's max_squeeze is left alone.
+    assert not [c for c in world.controller_calls if c[0] == "set_max_squeeze"]
+
+
+def test_regrasp_squeeze_bound_is_set_for_the_second_grasp_and_restored(tmp_path):
+    world = FakeWorld()
+    world.slip_after_z = 0.17
+    world.holds_from_d_min = 14.0
+    task, _ = make_task(world, tmp_path, regrasp={"attempts": 1, "max_squeeze": 0.35})
+    result = task.run(Goal("lettuce"))
+    assert result.success and result.regrasps == 1, result.reason
+    calls = [c[0] for c in world.controller_calls]
+    starts = [i for i, name in enumerate(calls) if name == "start"]
+    bounds = [i for i, name in enumerate(calls) if name == "set_max_squeeze"]
+    assert len(bounds) == 2 and starts[0] < bounds[0] < starts[1] < bounds[1]
+    assert world.controller_calls[bounds[0]] == ("set_max_squeeze", 0.35)
+    assert calls[bounds[0] - 1] == "reset"  # set while the law is stopped
+    assert world.controller_calls[bounds[1]] == ("set_max_squeeze", None)  # restored at the end
+    # A task that never grasps again leaves the controller's max_squeeze alone.
+    world = FakeWorld()
+    task, _ = make_task(world, tmp_path, regrasp={"attempts": 1, "max_squeeze": 0.35})
+    assert task.run(Goal("lettuce")).success
+    assert not [c for c in world.controller_calls if c[0] == "set_max_squeeze"]
     assert min(c.position[2] for c in world.commands) == pytest.approx(HAND_Z)
 
 
@@ -593,6 +616,9 @@ def test_config_errors():
         config_from_dict({"regrasp": {"attempts": -1}})
     with pytest.raises(ConfigError, match="regrasp.d_min_factor"):
         config_from_dict({"regrasp": {"d_min_factor": 0.5}})
+    for bound in (-0.1, 0.95, float("nan")):
+        with pytest.raises(ConfigError, match="regrasp.max_squeeze"):
+            config_from_dict({"regrasp": {"max_squeeze": bound}})
     with pytest.raises(ConfigError, match="below upper"):
         config_from_dict({"workspace": {"lower": [0.2, 0.0, 0.0], "upper": [0.8, 0.0, 0.5]}})
     with pytest.raises(ConfigError, match="three finite"):
@@ -639,7 +665,7 @@ def test_baseline_cannot_calibrate(tmp_path):
 
 
 def test_slip_watch_skips_frames_with_another_point_count():
-    watch = ScalingWatch(config_from_dict({}))
+    watch = ScalingWatch(config_from_dict({}), lambda: 0.0)
     square = np.array([[0.0, 0.0], [40.0, 0.0], [40.0, 40.0], [0.0, 40.0]])
     watch.update(TrackedFrame(1, 1, square, np.ones(4, dtype=bool)))
     watch.update(TrackedFrame(2, 1, square[:3] * 0.5, np.ones(3, dtype=bool)))  # malformed
@@ -648,8 +674,40 @@ def test_slip_watch_skips_frames_with_another_point_count():
     assert watch.last_scaling == pytest.approx(0.95)
 
 
+def test_slip_watch_reports_a_held_object_it_can_no_longer_see():
+    now = [0.0]
+    watch = ScalingWatch(config_from_dict({}), lambda: now[0])  # tracks_lost after 0.5 s
+    visible = np.ones(4, dtype=bool)
+    square = np.array([[0.0, 0.0], [40.0, 0.0], [40.0, 40.0], [0.0, 40.0]])
+    for seq in range(1, 30):  # one second of good frames
+        now[0] = seq / 30
+        watch.update(TrackedFrame(seq, 1, square, visible))
+    few = np.array([True, True, False, False])
+    with pytest.raises(TaskFailure, match="not tracked for 0.5"):
+        for seq in range(30, 60):  # points carried out of the image
+            now[0] = seq / 30
+            watch.update(TrackedFrame(seq, 1, square, few))
+    assert now[0] - 29 / 30 == pytest.approx(0.5, abs=0.04)
+    # No new frame at all (perception stopped publishing) is the same.
+    watch = ScalingWatch(config_from_dict({}), lambda: now[0])
+    watch.update(TrackedFrame(1, 1, square, visible))
+    now[0] += 0.6
+    with pytest.raises(TaskFailure, match="tracks_lost"):
+        watch.update(TrackedFrame(1, 1, square, visible))
+
+
+def test_points_lost_in_the_lift_end_the_goal_holding_the_object(tmp_path):
+    world = FakeWorld()
+    world.points_lost_above_z = 0.17  # after convergence, during the lift
+    task, _ = make_task(world, tmp_path)
+    result = task.run(Goal("lettuce"))
+    assert result.reason.startswith("tracks_lost: held object's points"), result.reason
+    assert world.gripper_calls[-1][0] == pytest.approx(0.08) and len(world.gripper_calls) == 1
+    assert world.controller_calls[-1] == ("stop",)  # width held, not opened in the air
+
+
 def test_slip_watch_needs_the_object_to_shrink_along_both_image_axes():
-    watch = ScalingWatch(config_from_dict({}))
+    watch = ScalingWatch(config_from_dict({}), lambda: 0.0)
     visible = np.ones(4, dtype=bool)
     square = np.array([[0.0, 0.0], [40.0, 0.0], [40.0, 40.0], [0.0, 40.0]])
     watch.update(TrackedFrame(1, 1, square, visible))
@@ -662,7 +720,7 @@ def test_slip_watch_needs_the_object_to_shrink_along_both_image_axes():
         for seq in range(12, 20):
             watch.update(TrackedFrame(seq, 1, square * [0.85, 0.8], visible))
     # Points nearly on a line: the thin axis is left out, the long one decides.
-    watch = ScalingWatch(config_from_dict({}))
+    watch = ScalingWatch(config_from_dict({}), lambda: 0.0)
     line = np.array([[0.0, 0.0], [40.0, 1.0], [80.0, 0.0], [120.0, 1.0]])
     watch.update(TrackedFrame(1, 1, line, visible))
     watch.update(TrackedFrame(2, 1, line * [0.9, 3.0], visible))

@@ -83,6 +83,7 @@ class BaselineParams:
 class RegraspParams:
     attempts: int = 1  # grasps again after the object slipped in the lift (0: give up at once)
     d_min_factor: float = 1.5  # each new grasp with D_min (the law's reference) this much higher
+    max_squeeze: float = 0.0  # controller max_squeeze for grasps after the first; 0 = unchanged
 
 
 @dataclass
@@ -247,6 +248,9 @@ class TaskConfig:
             raise ConfigError(
                 f"regrasp.d_min_factor must be in [1, 10], got {regrasp.d_min_factor}"
             )
+        # The controller's dynamic_reconfigure range of max_squeeze.
+        if not (math.isfinite(regrasp.max_squeeze) and 0.0 <= regrasp.max_squeeze <= 0.9):
+            raise ConfigError(f"regrasp.max_squeeze must be in [0, 0.9], got {regrasp.max_squeeze}")
         cal = self.calibration
         if cal.window < 2 or not cal.max_relative_spread > 0:
             raise ConfigError("calibration window >= 2 and max_relative_spread > 0 required")

@@ -122,7 +122,7 @@ class RosTaskIO:
         }
         self.controller_name = names.get("controller", "/grasp_controller")
         self._reconfigure = None
-        self._saved_d_min: float | None = None
+        self._saved_params: dict[str, float] = {}  # values before controller_set_param
 
     # ----- subscriptions -----
     def _on_state(self, msg: GraspState) -> None:
@@ -297,25 +297,24 @@ class RosTaskIO:
     def controller_reset(self) -> tuple[bool, str]:
         return self._trigger("controller_reset")
 
-    def controller_set_d_min(self, d_min: float | None) -> tuple[bool, str]:
+    def controller_set_param(self, name: str, value: float | None) -> tuple[bool, str]:
         # Through the controller's dynamic_reconfigure server, which applies it mid-grasp.
         try:
             if self._reconfigure is None:
                 self._reconfigure = dynamic_reconfigure.client.Client(
                     self.controller_name, timeout=self.service_timeout
                 )
-            if d_min is None:
-                if self._saved_d_min is None:
+            if value is None:
+                if name not in self._saved_params:
                     return True, "nothing to restore"
-                d_min, self._saved_d_min = self._saved_d_min, None
-            elif self._saved_d_min is None:
-                self._saved_d_min = float(
-                    self._reconfigure.get_configuration(self.service_timeout)["d_min"]
-                )
-            self._reconfigure.update_configuration({"d_min": float(d_min)})
+                value = self._saved_params.pop(name)
+            elif name not in self._saved_params:
+                configuration = self._reconfigure.get_configuration(self.service_timeout)
+                self._saved_params[name] = float(configuration[name])
+            self._reconfigure.update_configuration({name: float(value)})
             return True, ""
         except (rospy.ROSException, rospy.ServiceException, KeyError, TypeError) as error:
-            return False, f"{self.controller_name} dynamic_reconfigure: {error}"
+            return False, f"{self.controller_name} dynamic_reconfigure {name}: {error}"
 
     def _trigger(self, key: str) -> tuple[bool, str]:
         response, error = self._call(key)

@@ -176,23 +176,37 @@ class ScalingWatch:
 
     Used after convergence while the law is stopped (width held): a held object keeps its image
     size, an object slipping out of the fingers recedes from the wrist camera and shrinks along
-    both image axes (see receding_scaling).
+    both image axes (see receding_scaling). Without a verdict (fewer than min_points of the
+    reference's points visible, or no new frame) for timeouts.tracks_lost the object is no
+    longer watched: tracks_lost (a croissant that slid out during the lift carried its points
+    off the bottom of the image, and the task went on to "place" it).
     """
 
-    def __init__(self, config: TaskConfig):
+    def __init__(self, config: TaskConfig, clock: Callable[[], float]):
         self.config = config
+        self.clock = clock
         self.reference: TrackedFrame | None = None
         self.last_seq = -1
         self.low = SlipStreak(config.slip.frames)
         self.last_scaling = float("nan")
+        self.verdict_time = clock()
 
     def update(self, frame: TrackedFrame | None) -> None:
+        self._judge(frame)
+        unwatched = self.clock() - self.verdict_time
+        if unwatched > self.config.timeouts.tracks_lost:
+            raise TaskFailure(
+                R_TRACKS_LOST, f"held object's points not tracked for {unwatched:.2f} s"
+            )
+
+    def _judge(self, frame: TrackedFrame | None) -> None:
         if frame is None or frame.seq == self.last_seq:
             return
         self.last_seq = frame.seq
         if self.reference is None or frame.epoch != self.reference.epoch:
             if int(np.sum(frame.visible)) >= self.config.min_points:
                 self.reference = frame
+                self.verdict_time = self.clock()
             return
         if frame.visible.shape != self.reference.visible.shape:
             return  # not the reference's points (malformed message): no verdict this frame
@@ -204,6 +218,7 @@ class ScalingWatch:
         )
         if not math.isfinite(scaling):
             return
+        self.verdict_time = self.clock()
         self.last_scaling = scaling
         too_low = scaling < 1.0 - self.config.slip.drop
         self.low.update(too_low, f"scaling factor of the held object fell to {scaling:.3f}")
@@ -261,8 +276,9 @@ class TaskInterfaces(Protocol):
     ) -> tuple[bool, str]: ...
     def controller_stop(self) -> tuple[bool, str]: ...
     def controller_reset(self) -> tuple[bool, str]: ...
-    def controller_set_d_min(self, d_min: float | None) -> tuple[bool, str]:
-        """Sets the controller's configured D_min; None restores the value it had before."""
+    def controller_set_param(self, name: str, value: float | None) -> tuple[bool, str]:
+        """Sets one of the controller's configured law parameters (d_min, max_squeeze); None
+        restores the value it had before the first call."""
         ...
 
     def grasp_state(self) -> GraspSnapshot | None: ...
@@ -506,6 +522,7 @@ class PickAndPlaceTask:
         self._result = TaskResult()
         self._controller_active = self._perception_active = self._moved = False
         self._deadline = self.io.now() + self.config.timeouts.total
+        self._squeeze_bound_set = False
         try:
             self._run(goal)
             self._result.success = True
@@ -514,6 +531,8 @@ class PickAndPlaceTask:
             self._result.success = False
             self._result.reason = str(failure)
             self._safe_stop(failure)
+        if self._squeeze_bound_set:  # the law is stopped on every way out of _run
+            self.io.controller_set_param("max_squeeze", None)
         self._enter("done" if self._result.success else "failed")
         return self._result
 
@@ -591,7 +610,7 @@ class PickAndPlaceTask:
         mode, d_choice = self._choose_mode(goal, object_text)
         if goal.calibrate:
             # The trial ramps the controller's configured D_min; 0 = no per-grasp override.
-            ok, message = io.controller_set_d_min(config.calibration.start_d_min)
+            ok, message = io.controller_set_param("d_min", config.calibration.start_d_min)
             if not ok:
                 raise TaskFailure(R_CALIBRATION, f"could not set D_min: {message}")
             monitor = self._start_grasp(goal.prompt, mode, object_text, 0.0)
@@ -599,7 +618,7 @@ class PickAndPlaceTask:
                 self._calibration_trial(object_text, pick, monitor)
             finally:
                 self._stop_controller(hold=True)
-                io.controller_set_d_min(None)
+                io.controller_set_param("d_min", None)
             slip_monitor = self._slip_monitor(monitor)
             self._lift(pick, slip_monitor)
             self._transport_and_place(footprint, pick, height, slip_monitor)  # put back
@@ -620,6 +639,7 @@ class PickAndPlaceTask:
             # Slipped while lifting off: let go, back down and grasp again, firmer.
             self._release_for_regrasp(pick)
             d_min *= config.regrasp.d_min_factor
+            self._set_regrasp_squeeze_bound()
             self._result.regrasps += 1
             self._result.d_min = d_min
             self._result.reason_detail = f"grasped again after: {slipped}"
@@ -648,13 +668,25 @@ class PickAndPlaceTask:
             return monitor.watch_slip  # the law runs on: its own scaling factor
         # Width held from here on; slip is watched on the tracked points directly.
         self._stop_controller(hold=True)
-        watch = ScalingWatch(self.config)
+        watch = ScalingWatch(self.config, self.io.now)
         watch.update(self.io.tracked_points())
 
         def slip_monitor(_state):
             watch.update(self.io.tracked_points())
 
         return slip_monitor
+
+    def _set_regrasp_squeeze_bound(self) -> None:
+        """A first grasp held at the squeeze floor may have been too gentle to lift the object
+        (a croissant needs ~30 % of its width): later grasps use regrasp.max_squeeze. Set while
+        the law is stopped; restored when the task ends."""
+        bound = self.config.regrasp.max_squeeze
+        if bound <= 0 or self._squeeze_bound_set:
+            return
+        ok, message = self.io.controller_set_param("max_squeeze", bound)
+        if not ok:
+            raise TaskFailure(R_CONTROLLER, f"could not set max_squeeze: {message}")
+        self._squeeze_bound_set = True
 
     def _release_for_regrasp(self, pick: Pose) -> None:
         """After a slip in the lift: law and tracking stopped, fingers opened where the hand is
@@ -909,7 +941,7 @@ class PickAndPlaceTask:
             now = io.now()
             if now - last_update >= params.ramp_period:
                 level = params.start_d_min + params.d_min_rate * (now - start_time)
-                ok, message = io.controller_set_d_min(level)
+                ok, message = io.controller_set_param("d_min", level)
                 if not ok:
                     raise TaskFailure(R_CALIBRATION, f"could not set D_min: {message}")
                 last_update = now

@@ -297,6 +297,7 @@ def test_slip_in_the_lift_is_grasped_again_firmer(tmp_path):
     assert "grasped again after: slip_detected" in result.reason_detail
     second = [c for c in world.controller_calls if c[0] == "start"][1]
     assert second[3] == pytest.approx(15.0)
+    assert min(c.position[2] for c in world.commands) == pytest.approx(HAND_Z)
     # No regrasp squeeze bound configured: the controller's max_squeeze is left alone.
     assert not [c for c in world.controller_calls if c[0] == "set_max_squeeze"]
 
@@ -320,7 +321,6 @@ def test_regrasp_squeeze_bound_is_set_for_the_second_grasp_and_restored(tmp_path
     task, _ = make_task(world, tmp_path, regrasp={"attempts": 1, "max_squeeze": 0.35})
     assert task.run(Goal("lettuce")).success
     assert not [c for c in world.controller_calls if c[0] == "set_max_squeeze"]
-    assert min(c.position[2] for c in world.commands) == pytest.approx(HAND_Z)
 
 
 def left_behind_world(dissimilarity):
@@ -688,12 +688,15 @@ def test_slip_watch_reports_a_held_object_it_can_no_longer_see():
             now[0] = seq / 30
             watch.update(TrackedFrame(seq, 1, square, few))
     assert now[0] - 29 / 30 == pytest.approx(0.5, abs=0.04)
-    # No new frame at all (perception stopped publishing) is the same.
+    # No new frame at all (perception stopped publishing): after timeouts.state_stale (1 s).
     watch = ScalingWatch(config_from_dict({}), lambda: now[0])
     watch.update(TrackedFrame(1, 1, square, visible))
-    now[0] += 0.6
-    with pytest.raises(TaskFailure, match="tracks_lost"):
-        watch.update(TrackedFrame(1, 1, square, visible))
+    now[0] += 0.9  # a gap longer than tracks_lost is not yet a loss
+    watch.update(TrackedFrame(1, 1, square, visible))
+    watch.update(TrackedFrame(2, 1, square, visible))
+    now[0] += 1.1
+    with pytest.raises(TaskFailure, match="no tracked frame of the held object for 1.10"):
+        watch.update(TrackedFrame(2, 1, square, visible))
 
 
 def test_points_lost_in_the_lift_end_the_goal_holding_the_object(tmp_path):

@@ -30,8 +30,8 @@ table:
   half_extents: [0.2, 0.2, 0.01]
   color: [0.55, 0.42, 0.3, 1.0]
   texture: {pattern: wood, base: [150, 110, 75], ink: [110, 75, 45], seed: 3}
-  draw: raycast                           # raycast (fills what TinyRenderer leaves empty; 2-3x
-                                          # cheaper) | bullet (TinyRenderer draws the quad)
+  draw: raycast                           # raycast (fills what TinyRenderer leaves empty; frames
+                                          # 1.2-1.9x cheaper here) | bullet (TinyRenderer draws it)
 object:
   position: [0.5, 0.0]                    # on the table, xy
   lift_threshold: 0.02                    # [m] lowest point above the table top

@@ -45,11 +45,12 @@ def test_depth_and_texture_orientation_looking_down():
 def test_pixels_already_drawn_and_beyond_the_table_are_left_alone():
     table = TableBackdrop(quadrant_texture(), [0.0, 0.0], [0.1, 0.05], 0.0, 0.2, CAMERA)
     rgb, depth, zbuffer = empty_frame()
-    zbuffer[:10] = 0.5  # something TinyRenderer drew
+    zbuffer[20:24] = 0.5  # something TinyRenderer drew, in front of the table band
     table.fill(rgb, depth, zbuffer, looking_down(0.0, 0.0, 0.3))
-    assert np.all(rgb[:10] == 0) and np.all(depth[:10] == CAMERA.far)
+    assert np.all(rgb[20:24] == 0) and np.all(depth[20:24] == CAMERA.far)
+    assert np.all(depth[[18, 25], 20:44] < CAMERA.far)  # the table band around them
     # 0.3 m up, the view spans about +-0.22 x +-0.17 m: the table's +-0.05 m in y is a band.
-    drawn = depth < CAMERA.far
+    drawn = (depth < CAMERA.far) | (zbuffer < 1.0)
     rows = np.flatnonzero(drawn.any(axis=1))
     half_band = 0.05 / 0.3 * CAMERA.fy
     assert abs(rows.min() - (CAMERA.cy - half_band)) <= 1.5

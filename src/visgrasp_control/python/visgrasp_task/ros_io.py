@@ -307,13 +307,22 @@ class RosTaskIO:
             if value is None:
                 if name not in self._saved_params:
                     return True, "nothing to restore"
-                value = self._saved_params.pop(name)
-            elif name not in self._saved_params:
+                self._reconfigure.update_configuration({name: self._saved_params[name]})
+                del self._saved_params[name]  # kept for a retry until the restore went through
+                return True, ""
+            if name not in self._saved_params:
                 configuration = self._reconfigure.get_configuration(self.service_timeout)
                 self._saved_params[name] = float(configuration[name])
             self._reconfigure.update_configuration({name: float(value)})
             return True, ""
-        except (rospy.ROSException, rospy.ServiceException, KeyError, TypeError) as error:
+        except (
+            rospy.ROSException,
+            rospy.ServiceException,
+            dynamic_reconfigure.DynamicReconfigureParameterException,
+            KeyError,
+            TypeError,
+        ) as error:
+            rospy.logwarn("task: %s dynamic_reconfigure %s: %s", self.controller_name, name, error)
             return False, f"{self.controller_name} dynamic_reconfigure {name}: {error}"
 
     def _trigger(self, key: str) -> tuple[bool, str]:

@@ -176,10 +176,11 @@ class ScalingWatch:
 
     Used after convergence while the law is stopped (width held): a held object keeps its image
     size, an object slipping out of the fingers recedes from the wrist camera and shrinks along
-    both image axes (see receding_scaling). Without a verdict (fewer than min_points of the
-    reference's points visible, or no new frame) for timeouts.tracks_lost the object is no
-    longer watched: tracks_lost (a croissant that slid out during the lift carried its points
-    off the bottom of the image, and the task went on to "place" it).
+    both image axes (see receding_scaling). New frames without a verdict (fewer than min_points
+    of the reference's points visible) for timeouts.tracks_lost, or no new frame for
+    timeouts.state_stale, and the object is no longer watched: tracks_lost (a croissant that
+    slid out during the lift carried its points off the bottom of the image, and the task went
+    on to "place" it).
     """
 
     def __init__(self, config: TaskConfig, clock: Callable[[], float]):
@@ -189,20 +190,27 @@ class ScalingWatch:
         self.last_seq = -1
         self.low = SlipStreak(config.slip.frames)
         self.last_scaling = float("nan")
-        self.verdict_time = clock()
+        self.verdict_time = self.frame_time = clock()
 
     def update(self, frame: TrackedFrame | None) -> None:
         self._judge(frame)
-        unwatched = self.clock() - self.verdict_time
-        if unwatched > self.config.timeouts.tracks_lost:
+        now, timeouts = self.clock(), self.config.timeouts
+        if now - self.frame_time > timeouts.state_stale:
             raise TaskFailure(
-                R_TRACKS_LOST, f"held object's points not tracked for {unwatched:.2f} s"
+                R_TRACKS_LOST,
+                f"no tracked frame of the held object for {now - self.frame_time:.2f} s",
+            )
+        if self.frame_time - self.verdict_time > timeouts.tracks_lost:
+            raise TaskFailure(
+                R_TRACKS_LOST,
+                f"held object's points not tracked for {self.frame_time - self.verdict_time:.2f} s",
             )
 
     def _judge(self, frame: TrackedFrame | None) -> None:
         if frame is None or frame.seq == self.last_seq:
             return
         self.last_seq = frame.seq
+        self.frame_time = self.clock()
         if self.reference is None or frame.epoch != self.reference.epoch:
             if int(np.sum(frame.visible)) >= self.config.min_points:
                 self.reference = frame
@@ -531,8 +539,10 @@ class PickAndPlaceTask:
             self._result.success = False
             self._result.reason = str(failure)
             self._safe_stop(failure)
-        if self._squeeze_bound_set:  # the law is stopped on every way out of _run
-            self.io.controller_set_param("max_squeeze", None)
+        finally:
+            # Never while the law runs: a higher floor would open the fingers on the object.
+            if self._squeeze_bound_set and not self._controller_active:
+                self.io.controller_set_param("max_squeeze", None)
         self._enter("done" if self._result.success else "failed")
         return self._result
 
@@ -683,10 +693,10 @@ class PickAndPlaceTask:
         bound = self.config.regrasp.max_squeeze
         if bound <= 0 or self._squeeze_bound_set:
             return
+        self._squeeze_bound_set = True  # restore even if the reply to the set was lost
         ok, message = self.io.controller_set_param("max_squeeze", bound)
         if not ok:
             raise TaskFailure(R_CONTROLLER, f"could not set max_squeeze: {message}")
-        self._squeeze_bound_set = True
 
     def _release_for_regrasp(self, pick: Pose) -> None:
         """After a slip in the lift: law and tracking stopped, fingers opened where the hand is

@@ -338,7 +338,7 @@ class World:
             self._backdrop = None
             return
         if self._backdrop is None:
-            self._backdrop = TableBackdrop(
+            backdrop = TableBackdrop(
                 textures.make_texture(t["texture"], 256),
                 center[:2],
                 half[:2],
@@ -346,10 +346,11 @@ class World:
                 tile,
                 self.camera,
             )
-            self._calibrate_backdrop(center)
+            self._calibrate_backdrop(backdrop, center)
+            self._backdrop = backdrop  # only once calibrated
         p.changeVisualShape(self.table, -1, rgbaColor=[1, 1, 1, 0])  # TinyRenderer skips it
 
-    def _calibrate_backdrop(self, center):
+    def _calibrate_backdrop(self, backdrop, center):
         """TinyRenderer's lighting gain for the ray-cast table, from one frame of the table alone
         seen from 25 cm above its centre (the scene holds only the table at this point)."""
         cam = self.camera
@@ -366,7 +367,7 @@ class World:
         )
         rgb = np.asarray(rgba, np.uint8).reshape(cam.height, cam.width, 4)[..., :3]
         seg = np.asarray(seg).reshape(cam.height, cam.width)
-        self._backdrop.fit_gain(rgb, seg == self.table, world_from_optical)
+        backdrop.fit_gain(rgb, seg == self.table, world_from_optical)
 
     def _build_robot(self):
         p, r = self._p, self.config["robot"]

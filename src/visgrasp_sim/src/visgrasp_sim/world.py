@@ -353,20 +353,10 @@ class World:
     def _calibrate_backdrop(self, backdrop, center):
         """TinyRenderer's lighting gain for the ray-cast table, from one frame of the table alone
         seen from 25 cm above its centre (the scene holds only the table at this point)."""
-        cam = self.camera
         world_from_optical = np.eye(4)
         world_from_optical[:3, :3] = np.diag([1.0, -1.0, -1.0])  # optical z straight down
         world_from_optical[:3, 3] = [center[0], center[1], self.table_top + 0.25]
-        _, _, rgba, _, seg = self._p.getCameraImage(
-            cam.width,
-            cam.height,
-            viewMatrix=cam.view_matrix(world_from_optical),
-            projectionMatrix=cam.projection_matrix(),
-            renderer=pybullet.ER_TINY_RENDERER,
-            shadow=0,
-        )
-        rgb = np.asarray(rgba, np.uint8).reshape(cam.height, cam.width, 4)[..., :3]
-        seg = np.asarray(seg).reshape(cam.height, cam.width)
+        rgb, _, seg = self._tiny_render(world_from_optical, segmentation=True)
         backdrop.fit_gain(rgb, seg == self.table, world_from_optical)
 
     def _build_robot(self):
@@ -651,10 +641,9 @@ class World:
         state = self._p.getLinkState(self.robot, self._camera_idx, computeForwardKinematics=True)
         return pose_matrix(state[4], state[5])
 
-    def render(self, segmentation=True) -> Frame:
+    def _tiny_render(self, world_from_optical, segmentation):
+        """TinyRenderer frame: rgb (H, W, 3) uint8, depth buffer (H, W), segmentation or None."""
         cam = self.camera
-        flags = 0 if segmentation else pybullet.ER_NO_SEGMENTATION_MASK
-        world_from_optical = self.camera_pose()
         _, _, rgba, zbuf, seg = self._p.getCameraImage(
             cam.width,
             cam.height,
@@ -662,17 +651,22 @@ class World:
             projectionMatrix=cam.projection_matrix(),
             renderer=pybullet.ER_TINY_RENDERER,
             shadow=0,
-            flags=flags,
+            flags=0 if segmentation else pybullet.ER_NO_SEGMENTATION_MASK,
         )
-        rgba = np.asarray(rgba, np.uint8).reshape(cam.height, cam.width, 4)
-        zbuf = np.asarray(zbuf, float).reshape(cam.height, cam.width)
+        shape = (cam.height, cam.width)
+        rgb = np.ascontiguousarray(np.asarray(rgba, np.uint8).reshape(shape + (4,))[..., :3])
+        zbuf = np.asarray(zbuf, float).reshape(shape)
+        return rgb, zbuf, np.asarray(seg).reshape(shape) if segmentation else None
+
+    def render(self, segmentation=True) -> Frame:
+        cam = self.camera
+        world_from_optical = self.camera_pose()
+        rgb, zbuf, seg = self._tiny_render(world_from_optical, segmentation)
         depth = cam.depth_from_buffer(zbuf)
-        rgb = np.ascontiguousarray(rgba[..., :3])
         if self._backdrop is not None:
             self._backdrop.fill(rgb, depth, zbuf, world_from_optical)
         mask = np.zeros((cam.height, cam.width), np.uint8)
         if segmentation:
-            seg = np.asarray(seg).reshape(cam.height, cam.width)
             mask[(seg & ((1 << 24) - 1)) == self.object] = 255
         return Frame(rgb, mask, depth, self.time)
 

@@ -32,9 +32,7 @@ class Timeouts:
     locate: float = 3.0  # first tracked points above the pick pose (object centring)
     first_state: float = 3.0  # first controller state after tracking started
     state_stale: float = 1.0  # no controller state for this long -> failure
-    tracks_lost: float = (
-        0.5  # fewer than min_points valid (or tracked, when held) this long -> failure
-    )
+    tracks_lost: float = 0.5  # fewer than min_points valid (held: tracked) this long -> failure
     converge: float = 8.0  # extra time at the top of the slow lift before giving up
     settle: float = 3.0  # hand reaching the last waypoint
     total: float = 180.0  # whole goal

@@ -52,8 +52,8 @@ class TableBackdrop:
         return np.ascontiguousarray(np.concatenate([rgb, alpha], axis=2))
 
     def _texel_from_pixel(self, world_from_optical):
-        """Homography from image pixels to texels of the table plane, and the world-frame ray's
-        z component per pixel (a plane in pixel coordinates) for the depth."""
+        """Homography from image pixels to texels of the table plane, and each pixel's depth of
+        the plane along the optical axis (non-positive or non-finite: the ray misses it)."""
         rotation, origin = world_from_optical[:3, :3], world_from_optical[:3, 3]
         height = self.top_z - origin[2]
         offset = origin[:2] - self.center_xy
@@ -74,11 +74,12 @@ class TableBackdrop:
         homography = texel_from_plane @ plane_from_ray @ world_ray_from_pixel
         ray_z = world_ray_from_pixel[2]
         ray_z = ray_z[0] * self._cols + ray_z[1] * self._rows + ray_z[2]
-        return homography, ray_z, height
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return homography, height / ray_z
 
     def fill(self, rgb, depth, zbuffer, world_from_optical):
         """Draw the table into the pixels TinyRenderer left empty (rgb and depth in place)."""
-        homography, ray_z, height = self._texel_from_pixel(world_from_optical)
+        homography, table_depth = self._texel_from_pixel(world_from_optical)
         table = cv2.warpPerspective(
             self._shaded,
             homography,
@@ -87,8 +88,6 @@ class TableBackdrop:
             borderMode=cv2.BORDER_CONSTANT,
             borderValue=(0, 0, 0, 0),
         )
-        with np.errstate(divide="ignore", invalid="ignore"):
-            table_depth = height / ray_z
         # In front of the camera (the homography also maps rays that point away from the plane).
         draw = (zbuffer >= EMPTY_DEPTH_BUFFER) & (table[..., 3] > 0) & (table_depth > 0)
         cv2.copyTo(cv2.cvtColor(table, cv2.COLOR_RGBA2RGB), draw.view(np.uint8), rgb)  # in place
@@ -96,9 +95,7 @@ class TableBackdrop:
 
     def fit_gain(self, rendered_rgb, table_mask, world_from_optical):
         """Per-channel gain of TinyRenderer's table pixels over the texture (least squares)."""
-        self.gain = np.ones(3)
-        self._shaded = self._shade()
-        homography, ray_z, height = self._texel_from_pixel(world_from_optical)
+        homography, table_depth = self._texel_from_pixel(world_from_optical)
         texels = cv2.warpPerspective(
             self._texture.astype(np.float32),
             homography,
@@ -107,7 +104,7 @@ class TableBackdrop:
             borderMode=cv2.BORDER_CONSTANT,
             borderValue=(-1, -1, -1),
         )
-        seen = table_mask & (texels[..., 0] >= 0) & (height / ray_z > 0)
+        seen = table_mask & (texels[..., 0] >= 0) & (table_depth > 0)
         if seen.sum() < 100:
             raise ValueError(f"table calibration view shows only {int(seen.sum())} table pixels")
         colour = texels[seen].astype(np.float64)

@@ -43,7 +43,6 @@ def run_scene(world, name, seconds, rate):
     wall, cpu, sim = time.perf_counter() - wall0, time.process_time() - cpu0, world.time - sim0
     return {
         "object": name,
-        "table": world.config["table"].get("draw", "raycast"),
         "kind": "soft" if spec.soft else "rigid",
         "sim": sim,
         "rtf": sim / wall,
@@ -71,7 +70,7 @@ def main(argv=None):
             sim_config["table"]["draw"] = draw
             camera = {"width": width, "height": height, "rate": args.rate}
             with World(sim_config=sim_config, camera_config=camera) as world:
-                rows.append(run_scene(world, name, args.seconds, args.rate))
+                rows.append({**run_scene(world, name, args.seconds, args.rate), "table": draw})
     print(
         f"### visgrasp_sim real-time factor ({width}x{height}, camera {args.rate:.0f} Hz, "
         f"{args.seconds:.1f} s sim per scene)\n"

@@ -324,8 +324,10 @@ class World:
         if draw not in ("raycast", "bullet"):
             raise ValueError(f"table.draw must be raycast or bullet, got {draw!r}")
         tile = 2 * max(half[0], half[1])
+        texture = None
         if not os.path.exists(quad):
-            textures.write_png(png, textures.make_texture(t["texture"], 256))
+            texture = textures.make_texture(t["texture"], 256)
+            textures.write_png(png, texture)
             hx, hy, hz = half
             corners = np.array([[-hx, -hy, hz], [hx, -hy, hz], [hx, hy, hz], [-hx, hy, hz]])
             tetmesh.write_obj(corners, np.array([[0, 1, 2], [0, 2, 3]]), quad, tile=tile)
@@ -339,7 +341,7 @@ class World:
             return
         if self._backdrop is None:
             backdrop = TableBackdrop(
-                textures.make_texture(t["texture"], 256),
+                textures.make_texture(t["texture"], 256) if texture is None else texture,
                 center[:2],
                 half[:2],
                 self.table_top,

@@ -32,6 +32,14 @@ table:
   texture: {pattern: wood, base: [150, 110, 75], ink: [110, 75, 45], seed: 3}
   draw: raycast                           # raycast (fills what TinyRenderer leaves empty; frames
                                           # 1.2-1.9x cheaper here) | bullet (TinyRenderer draws it)
+render:
+  # With the ray-cast table: the hand and fingers, and the object (drawn alone in its pixel
+  # window), are layers composited by depth, each redrawn only when its state moved by more than
+  # these (the same pixels as one TinyRenderer pass). false: one TinyRenderer pass per frame.
+  layered: true
+  finger_tolerance: 2.0e-5                # [m] finger joints (0.04 px at 10 cm, 320x240)
+  object_tolerance: 2.0e-5                # [m] object vertices in the camera frame
+  rotation_tolerance: 1.0e-3              # [rad] camera rotation in the world (the light's angle)
 object:
   position: [0.5, 0.0]                    # on the table, xy
   lift_threshold: 0.02                    # [m] lowest point above the table top

@@ -1,13 +1,15 @@
 """Real-time-factor benchmark of the Bullet world (prints a markdown table, never fails).
 
     python -m visgrasp_sim.bench [--seconds 4] [--resolution 320x240] [--objects bottle,mozzarella]
-                                 [--table-draw raycast,bullet]
+                                 [--drawing layered,raycast,bullet]
 
-Each scene: reset, squeeze, slow 10 cm lift, with the wrist camera rendered (RGB + segmentation)
-and ground truth computed at the camera rate, as sim_node does. The real-time factor is sim time
-over wall time; "cpu RTF" uses this process's CPU time, which is less sensitive to other jobs on
-a shared machine. Each scene runs once per table drawing (`table.draw` in sim.yaml: the table
-ray-cast beneath TinyRenderer's frame, or drawn by TinyRenderer), so the two compare in one run.
+Each scene: reset, squeeze (the first third), slow 10 cm lift, with the wrist camera rendered
+(RGB + segmentation) and ground truth computed at the camera rate, as sim_node does. The
+real-time factor is sim time over wall time; "cpu RTF" uses this process's CPU time, which is
+less sensitive to other jobs on a shared machine. Each scene runs once per drawing, so they
+compare in one run: `layered` (the default: ray-cast table, robot and object layers redrawn only
+when they move, sim.yaml render.layered), `raycast` (ray-cast table, one TinyRenderer pass per
+frame) and `bullet` (TinyRenderer draws the table too).
 """
 
 from __future__ import annotations
@@ -18,6 +20,11 @@ import time
 from visgrasp_sim.world import World, load_yaml_config
 
 TARGETS = {"rigid": 1.0, "soft": 0.3}
+DRAWINGS = {
+    "layered": {"table": "raycast", "layered": True},
+    "raycast": {"table": "raycast", "layered": False},
+    "bullet": {"table": "bullet", "layered": False},
+}
 
 
 def run_scene(world, name, seconds, rate):
@@ -26,7 +33,8 @@ def run_scene(world, name, seconds, rate):
     world.set_gripper_width(max(0.0, width - 0.025), 0.05)
     pos, quat = world.hand_pose()
     frames = int(seconds * rate)
-    render_s = physics_s = 0.0
+    squeeze_frames = frames // 3
+    render_s = physics_s = squeeze_render_s = 0.0
     wall0, cpu0, sim0 = time.perf_counter(), time.process_time(), world.time
     for i in range(frames):
         if i > frames // 3:
@@ -40,6 +48,8 @@ def run_scene(world, name, seconds, rate):
         t2 = time.perf_counter()
         physics_s += t1 - t0
         render_s += t2 - t1
+        if i < squeeze_frames:
+            squeeze_render_s += t2 - t1
     wall, cpu, sim = time.perf_counter() - wall0, time.process_time() - cpu0, world.time - sim0
     return {
         "object": name,
@@ -48,6 +58,8 @@ def run_scene(world, name, seconds, rate):
         "rtf": sim / wall,
         "cpu_rtf": sim / max(cpu, 1e-9),
         "render_ms": 1000 * render_s / frames,
+        "squeeze_render_ms": 1000 * squeeze_render_s / max(squeeze_frames, 1),
+        "lift_render_ms": 1000 * (render_s - squeeze_render_s) / max(frames - squeeze_frames, 1),
         "physics_ms": 1000 * physics_s / frames,
         "lifted": world.ground_truth().lifted,
     }
@@ -59,38 +71,43 @@ def main(argv=None):
     parser.add_argument("--resolution", default="320x240")
     parser.add_argument("--rate", type=float, default=30.0)
     parser.add_argument("--objects", default="bottle,mozzarella")
-    parser.add_argument("--table-draw", default="raycast,bullet")
+    parser.add_argument("--drawing", default="layered,raycast,bullet")
     args = parser.parse_args(argv)
     width, height = (int(v) for v in args.resolution.lower().split("x"))
-    draws = args.table_draw.split(",")
+    draws = args.drawing.split(",")
+    unknown = sorted(set(draws) - set(DRAWINGS))
+    if unknown:
+        parser.error(f"unknown drawing {unknown}; choose from {sorted(DRAWINGS)}")
     rows = []
     for name in args.objects.split(","):
         for draw in draws:
             sim_config = load_yaml_config(None, "sim.yaml")
-            sim_config["table"]["draw"] = draw
+            sim_config["table"]["draw"] = DRAWINGS[draw]["table"]
+            sim_config["render"]["layered"] = DRAWINGS[draw]["layered"]
             camera = {"width": width, "height": height, "rate": args.rate}
             with World(sim_config=sim_config, camera_config=camera) as world:
-                rows.append({**run_scene(world, name, args.seconds, args.rate), "table": draw})
+                rows.append({**run_scene(world, name, args.seconds, args.rate), "drawing": draw})
     print(
         f"### visgrasp_sim real-time factor ({width}x{height}, camera {args.rate:.0f} Hz, "
         f"{args.seconds:.1f} s sim per scene)\n"
     )
     print(
-        "| scene | kind | table | RTF (wall) | RTF (cpu) | target | RTF/target | render ms/frame "
-        "| physics ms/frame | lifted |"
+        "| scene | kind | drawing | RTF (wall) | RTF (cpu) | target | RTF/target | render ms/frame "
+        "| render ms squeeze / lift | physics ms/frame | lifted |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         target = TARGETS[r["kind"]]
         print(
-            f"| {r['object']} | {r['kind']} | {r['table']} | {r['rtf']:.2f}x | "
+            f"| {r['object']} | {r['kind']} | {r['drawing']} | {r['rtf']:.2f}x | "
             f"{r['cpu_rtf']:.2f}x | {target:.1f}x | {r['rtf'] / target:.2f} | "
-            f"{r['render_ms']:.1f} | {r['physics_ms']:.1f} | {r['lifted']} |"
+            f"{r['render_ms']:.1f} | {r['squeeze_render_ms']:.1f} / {r['lift_render_ms']:.1f} | "
+            f"{r['physics_ms']:.1f} | {r['lifted']} |"
         )
     if len(draws) > 1:
-        print(f"\nRTF relative to table drawn by {draws[-1]}:")
+        print(f"\nRTF relative to the {draws[-1]} drawing:")
         for name in args.objects.split(","):
-            scene = {r["table"]: r for r in rows if r["object"] == name}
+            scene = {r["drawing"]: r for r in rows if r["object"] == name}
             base = scene[draws[-1]]
             print(
                 f"- {name}: "

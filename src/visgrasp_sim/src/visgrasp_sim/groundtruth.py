@@ -107,22 +107,36 @@ class PinholeCamera:
         )
         return np.column_stack([u, v]), inside
 
-    def projection_matrix(self):
-        """Column-major OpenGL projection as pybullet's computeProjectionMatrixFOV builds it."""
+    def projection_matrix(self, window=None):
+        """Column-major OpenGL projection as pybullet's computeProjectionMatrixFOV builds it.
+
+        window (u0, v0, w, h): the projection of that pixel rectangle of this image alone, so
+        that a w x h render shows exactly those pixels (an off-centre frustum)."""
         aspect = self.width / self.height
         f = 1.0 / math.tan(math.radians(self.fov_y_deg) / 2.0)
         n, fa = self.near, self.far
+        sx = sy = 1.0
+        ox = oy = 0.0
+        if window is not None:
+            u0, v0, w, h = window
+            if not (0 <= u0 and 0 <= v0 and w >= 1 and h >= 1):
+                raise ValueError(f"bad render window {window}")
+            if u0 + w > self.width or v0 + h > self.height:
+                raise ValueError(f"render window {window} leaves the image")
+            # NDC of the window from NDC of the image (y up, image rows run down).
+            sx, sy = self.width / w, self.height / h
+            ox, oy = (self.width - w - 2.0 * u0) / w, (h - self.height + 2.0 * v0) / h
         return [
-            f / aspect,
+            sx * f / aspect,
             0,
             0,
             0,
             0,
-            f,
+            sy * f,
             0,
             0,
-            0,
-            0,
+            -ox,
+            -oy,
             (n + fa) / (n - fa),
             -1,
             0,

@@ -66,6 +66,7 @@ from visgrasp_sim import tetmesh, textures
 from visgrasp_sim.backdrop import TableBackdrop
 from visgrasp_sim.fileio import atomic_write
 from visgrasp_sim.groundtruth import PinholeCamera, matrix_to_quat, pose_matrix, quat_to_matrix
+from visgrasp_sim.layers import KeptLayer, composite, window_around
 
 CONFIG_DIR = os.path.join(cat.PACKAGE_DIR, "config")
 ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
@@ -206,6 +207,17 @@ class World:
             float(cam["fov_y_deg"]),
             float(cam["near"]),
             float(cam["far"]),
+        )
+        render = self.config.get("render", {})
+        self._layered = render.get("layered", True)
+        if not isinstance(self._layered, bool):
+            raise ValueError(f"render.layered must be true or false, got {self._layered!r}")
+        rotation = float(render.get("rotation_tolerance", 1e-3))
+        self._robot_layer = KeptLayer(
+            {"fingers": float(render.get("finger_tolerance", 2e-5)), "rotation": rotation}
+        )
+        self._object_layer = KeptLayer(
+            {"points": float(render.get("object_tolerance", 2e-5)), "rotation": rotation}
         )
         self.catalogue = catalogue if catalogue is not None else cat.load_catalogue()
         self._own_assets = assets_dir is None
@@ -393,6 +405,13 @@ class World:
             if link not in hand_links:
                 p.setCollisionFilterGroupMask(self.robot, link, 0, 0)
                 p.changeVisualShape(self.robot, link, rgbaColor=[0.0, 0.0, 0.0, 0.0])
+        self._robot_layer.clear()
+        self._object_layer.clear()
+        self._robot_colours = [
+            (shape[1], shape[7])
+            for shape in p.getVisualShapeData(self.robot)
+            if shape[1] in hand_links
+        ]
         for link in self._finger_idx:
             p.changeDynamics(
                 self.robot, link, lateralFriction=float(self.config["fingers"]["friction"])
@@ -441,6 +460,7 @@ class World:
         p.changeVisualShape(
             self.object, -1, textureUniqueId=p.loadTexture(a.texture_png), rgbaColor=[1, 1, 1, 1]
         )
+        self._object_colours = [(-1, (1.0, 1.0, 1.0, 1.0))]
 
     def _write_robot_urdf(self):
         src = os.path.join(pybullet_data.getDataPath(), self.config["robot"]["urdf"])
@@ -643,33 +663,100 @@ class World:
         state = self._p.getLinkState(self.robot, self._camera_idx, computeForwardKinematics=True)
         return pose_matrix(state[4], state[5])
 
-    def _tiny_render(self, world_from_optical, segmentation):
-        """TinyRenderer frame: rgb (H, W, 3) uint8, depth buffer (H, W), segmentation or None."""
+    def _tiny_render(self, world_from_optical, segmentation, window=None):
+        """TinyRenderer frame of the image or of its pixel window (u0, v0, w, h): rgb (h, w, 3)
+        uint8, depth buffer (h, w), segmentation or None."""
         cam = self.camera
+        _, _, width, height = window or (0, 0, cam.width, cam.height)
         _, _, rgba, zbuf, seg = self._p.getCameraImage(
-            cam.width,
-            cam.height,
+            width,
+            height,
             viewMatrix=cam.view_matrix(world_from_optical),
-            projectionMatrix=cam.projection_matrix(),
+            projectionMatrix=cam.projection_matrix(window),
             renderer=pybullet.ER_TINY_RENDERER,
             shadow=0,
             flags=0 if segmentation else pybullet.ER_NO_SEGMENTATION_MASK,
         )
-        shape = (cam.height, cam.width)
+        shape = (height, width)
         rgb = np.ascontiguousarray(np.asarray(rgba, np.uint8).reshape(shape + (4,))[..., :3])
         zbuf = np.asarray(zbuf, float).reshape(shape)
         return rgb, zbuf, np.asarray(seg).reshape(shape) if segmentation else None
 
+    def _show(self, body, colours, visible):
+        for link, rgba in colours:
+            self._p.changeVisualShape(
+                body, link, rgbaColor=[*rgba[:3], rgba[3] if visible else 0.0]
+            )
+
+    def _robot_state(self, world_from_optical):
+        fingers, _ = self.fingers.finger_positions()
+        return {"fingers": fingers, "rotation": world_from_optical[:3, :3]}
+
+    def _object_state(self, world_from_optical):
+        vertices, _ = self.object_surface()
+        optical_from_world = np.linalg.inv(world_from_optical)
+        points = vertices @ optical_from_world[:3, :3].T + optical_from_world[:3, 3]
+        return {"points": points, "rotation": world_from_optical[:3, :3]}
+
+    def _draw_alone(self, world_from_optical, hide, window=None):
+        """TinyRenderer (rgb, z-buffer) with the bodies in hide [(body, colours)] hidden."""
+        for body, colours in hide:
+            self._show(body, colours, False)
+        try:
+            rgb, zbuf, _ = self._tiny_render(world_from_optical, False, window)
+        finally:
+            for body, colours in hide:
+                self._show(body, colours, True)
+        return rgb, zbuf
+
+    def _render_layers(self, world_from_optical, mask):
+        """Frame (rgb, z-buffer) composed from the robot and object layers, drawing only what
+        changed; None when both move (one TinyRenderer pass is cheaper then)."""
+        robot, obj = self._robot_layer, self._object_layer
+        robot_state = self._robot_state(world_from_optical)
+        object_state = self._object_state(world_from_optical)
+        object_kept = obj.current(object_state)
+        if not robot.current(robot_state):
+            if not (robot.settled(robot_state) or object_kept):
+                obj.clear()
+                return None
+            hide = [(self.object, self._object_colours)]
+            robot.store(robot_state, self._draw_alone(world_from_optical, hide))
+        rgb, zbuf = (a.copy() for a in robot.drawing)
+        if not object_kept:
+            cam = self.camera
+            points = object_state["points"]
+            pixels, _ = cam.project(points)
+            window = window_around(pixels, points[:, 2] > cam.near, cam.width, cam.height)
+            layer = None
+            if window is not None:
+                hide = [(self.robot, self._robot_colours)]
+                layer = self._draw_alone(world_from_optical, hide, window)
+            obj.store(object_state, (window, layer))
+        window, layer = obj.drawing
+        if window is not None:
+            won = composite(rgb, zbuf, layer[0], layer[1], window)
+            if mask is not None:
+                u0, v0, w, h = window
+                mask[v0 : v0 + h, u0 : u0 + w][won] = 255
+        return rgb, zbuf
+
     def render(self, segmentation=True) -> Frame:
         cam = self.camera
         world_from_optical = self.camera_pose()
-        rgb, zbuf, seg = self._tiny_render(world_from_optical, segmentation)
+        mask = np.zeros((cam.height, cam.width), np.uint8)
+        layered = None
+        if self._backdrop is not None and self._layered:
+            layered = self._render_layers(world_from_optical, mask if segmentation else None)
+        if layered is not None:
+            rgb, zbuf = layered
+        else:
+            rgb, zbuf, seg = self._tiny_render(world_from_optical, segmentation)
+            if segmentation:
+                mask[(seg & ((1 << 24) - 1)) == self.object] = 255
         depth = cam.depth_from_buffer(zbuf)
         if self._backdrop is not None:
             self._backdrop.fill(rgb, depth, zbuf, world_from_optical)
-        mask = np.zeros((cam.height, cam.width), np.uint8)
-        if segmentation:
-            mask[(seg & ((1 << 24) - 1)) == self.object] = 255
         return Frame(rgb, mask, depth, self.time)
 
     # ----------------------------------------------------------------------------- ground truth

@@ -35,7 +35,8 @@ table:
 render:
   # With the ray-cast table: the hand and fingers, and the object (drawn alone in its pixel
   # window), are layers composited by depth, each redrawn only when its state moved by more than
-  # these (the same pixels as one TinyRenderer pass). false: one TinyRenderer pass per frame.
+  # these (one TinyRenderer pass's pixels, up to these tolerances and depth ties where a finger
+  # touches the object). false: one TinyRenderer pass per frame.
   layered: true
   finger_tolerance: 2.0e-5                # [m] finger joints (0.04 px at 10 cm, 320x240)
   object_tolerance: 2.0e-5                # [m] object vertices in the camera frame

@@ -98,7 +98,7 @@ def test_window_projection_renders_the_same_pixels_as_a_crop():
         for u0, v0, w, h in [(0, 0, 96, 72), (10, 7, 50, 41), (47, 30, 49, 42), (3, 60, 17, 12)]:
             part_rgb, part_z = draw((u0, v0, w, h))
             crop = np.s_[v0 : v0 + h, u0 : u0 + w]
-            assert np.mean(np.any(part_rgb != rgb[crop], axis=2)) < 0.005
+            assert np.count_nonzero(np.any(part_rgb != rgb[crop], axis=2)) <= 2  # edge rounding
             np.testing.assert_allclose(part_z, zbuf[crop], atol=1e-5)
         with pytest.raises(ValueError, match="window"):
             camera.projection_matrix((90, 0, 10, 10))
@@ -121,40 +121,85 @@ def squeeze_and_lift(world, name, frames=45):
     return out
 
 
-@pytest.mark.parametrize("name", ["bottle", "mozzarella"])
-def test_layered_frames_match_one_tinyrenderer_pass(name):
-    single_config = copy.deepcopy(load_yaml_config(None, "sim.yaml"))
-    single_config["render"]["layered"] = False
-    with World() as layered, World(sim_config=single_config) as single:
+def single_pass_world():
+    config = copy.deepcopy(load_yaml_config(None, "sim.yaml"))
+    config["render"]["layered"] = False
+    return World(sim_config=config)
+
+
+def assert_frames_agree(a, b):
+    assert a.stamp == b.stamp
+    assert np.count_nonzero(a.mask != b.mask) <= 0.001 * a.mask.size  # ties where fingers touch
+    colour = np.abs(a.rgb.astype(int) - b.rgb.astype(int)).max(axis=2)
+    # A kept layer is up to the tolerance (0.04 px) off: texel edges flip.
+    assert np.mean(colour > 2) < 0.02 and np.median(colour) == 0
+    assert np.mean(np.abs(a.depth - b.depth) > 1e-3) < 0.001
+    assert np.isfinite(a.depth).all()
+
+
+@pytest.mark.parametrize("name, layered_share", [("bottle", 0.4), ("mozzarella", 0.25)])
+def test_layered_frames_match_one_tinyrenderer_pass(name, layered_share):
+    with World() as layered, single_pass_world() as single:
         ours = squeeze_and_lift(layered, name)
         theirs = squeeze_and_lift(single, name)
         robot_draws, object_draws = layered._robot_layer.draws, layered._object_layer.draws
+        counts = layered.render_counts
+        # A second reset of the same object at the same pose respawns it: nothing kept shows.
+        again = squeeze_and_lift(layered, name, frames=6)
+        again_single = squeeze_and_lift(single, name, frames=6)
+    assert single.render_counts["layered"] == 0
+    assert counts["layered"] >= layered_share * len(ours)  # measured 20 and 14 of 45
     assert 0 < robot_draws < len(ours) / 4  # the fingers hold still once closed
     if name == "bottle":
         assert object_draws < len(ours) / 2  # the held bottle does not move in the image
-    pixels = ours[0].mask.size
-    for a, b in zip(ours, theirs, strict=True):
-        assert a.stamp == b.stamp
-        assert np.count_nonzero(a.mask != b.mask) <= 0.001 * pixels  # ties where fingers touch
-        colour = np.abs(a.rgb.astype(int) - b.rgb.astype(int)).max(axis=2)
-        # A kept layer is up to the tolerance (0.04 px) off: texel edges flip.
-        assert np.mean(colour > 2) < 0.02 and np.median(colour) == 0
-        assert np.mean(np.abs(a.depth - b.depth) > 1e-3) < 0.001
-        assert np.isfinite(a.depth).all()
+    for a, b in zip(ours + again, theirs + again_single, strict=True):
+        assert_frames_agree(a, b)
+
+
+def test_object_out_of_view_and_without_segmentation():
+    with World() as layered, single_pass_world() as single:
+        frames = []
+        for world in (layered, single):
+            world.reset("can", seed=2)
+            pos, quat = world.hand_pose()
+            world.set_hand_target(pos + [0.0, 0.25, 0.05], quat)  # away from the can
+            world.step_for(1.5)
+            world.render()
+            frames.append((world.render(), world.render(segmentation=False)))
+        assert layered.render_counts["layered"] >= 1
+    (ours, ours_plain), (theirs, _) = frames
+    assert not theirs.mask.any()  # the can is out of view
+    assert_frames_agree(ours, theirs)
+    np.testing.assert_array_equal(ours_plain.rgb, ours.rgb)
+    assert not ours_plain.mask.any()
 
 
 def test_held_rigid_object_frames_are_reused_exactly():
-    with World() as world:
-        frames = squeeze_and_lift(world, "can", frames=40)
-        draws = world._object_layer.draws
-        world.step_for(1.0 / 30.0)
-        again, last = world.render(), world.render()  # nothing moved between these two
-        assert world._object_layer.draws == draws or world._object_layer.draws == draws + 1
-    np.testing.assert_array_equal(again.rgb, last.rgb)
-    np.testing.assert_array_equal(again.mask, last.mask)
-    assert frames[-1].mask.any()
+    with World() as world, single_pass_world() as single:
+        squeeze_and_lift(world, "can", frames=40)
+        squeeze_and_lift(single, "can", frames=40)
+        for w in (world, single):
+            w.step_for(1.0 / 30.0)
+        first = world.render()
+        robot_draws, object_draws = world._robot_layer.draws, world._object_layer.draws
+        layered_frames = world.render_counts["layered"]
+        second = world.render()  # nothing moved since the first
+        assert world.render_counts["layered"] == layered_frames + 1
+        assert (world._robot_layer.draws, world._object_layer.draws) == (robot_draws, object_draws)
+        reference = single.render()
+    np.testing.assert_array_equal(second.rgb, first.rgb)
+    np.testing.assert_array_equal(second.mask, first.mask)
+    assert second.mask.any()
+    assert_frames_agree(second, reference)
 
 
-def test_bad_render_tolerance_rejected():
+def test_bad_render_settings_rejected():
     with pytest.raises(ValueError, match="tolerance"):
         World(sim_config={"render": {"finger_tolerance": -1.0}})
+    with pytest.raises(ValueError, match="layered"):
+        World(sim_config={"render": {"layered": "yes"}})
+    camera = PinholeCamera(64, 48)
+    with pytest.raises(ValueError, match="integers"):
+        camera.projection_matrix((0, 0, 10.5, 10))
+    with pytest.raises(ValueError, match="integers"):
+        camera.projection_matrix((0, 0, 10))

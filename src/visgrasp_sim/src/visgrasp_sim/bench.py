@@ -6,10 +6,12 @@
 Each scene: reset, squeeze (the first third), slow 10 cm lift, with the wrist camera rendered
 (RGB + segmentation) and ground truth computed at the camera rate, as sim_node does. The
 real-time factor is sim time over wall time; "cpu RTF" uses this process's CPU time, which is
-less sensitive to other jobs on a shared machine. Each scene runs once per drawing, so they
-compare in one run: `layered` (the default: ray-cast table, robot and object layers redrawn only
-when they move, sim.yaml render.layered), `raycast` (ray-cast table, one TinyRenderer pass per
-frame) and `bullet` (TinyRenderer draws the table too).
+less sensitive to other jobs on a shared machine. "render" is a frame plus its ground truth
+(~0.5 ms); "layered frames" is the share of frames composed from kept or redrawn layers. Each
+scene runs once per drawing, so they compare in one run: `layered` (the default: ray-cast
+table, robot and object layers redrawn only when they move, sim.yaml render.layered), `raycast`
+(ray-cast table, one TinyRenderer pass per frame) and `bullet` (TinyRenderer draws the table
+too).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ def run_scene(world, name, seconds, rate):
     pos, quat = world.hand_pose()
     frames = int(seconds * rate)
     squeeze_frames = frames // 3
+    lift_frames = max(frames - squeeze_frames - 1, 1)
     render_s = physics_s = squeeze_render_s = 0.0
     wall0, cpu0, sim0 = time.perf_counter(), time.process_time(), world.time
     for i in range(frames):
@@ -48,7 +51,7 @@ def run_scene(world, name, seconds, rate):
         t2 = time.perf_counter()
         physics_s += t1 - t0
         render_s += t2 - t1
-        if i < squeeze_frames:
+        if i <= squeeze_frames:  # the lift starts after this frame
             squeeze_render_s += t2 - t1
     wall, cpu, sim = time.perf_counter() - wall0, time.process_time() - cpu0, world.time - sim0
     return {
@@ -58,8 +61,9 @@ def run_scene(world, name, seconds, rate):
         "rtf": sim / wall,
         "cpu_rtf": sim / max(cpu, 1e-9),
         "render_ms": 1000 * render_s / frames,
-        "squeeze_render_ms": 1000 * squeeze_render_s / max(squeeze_frames, 1),
-        "lift_render_ms": 1000 * (render_s - squeeze_render_s) / max(frames - squeeze_frames, 1),
+        "squeeze_render_ms": 1000 * squeeze_render_s / (squeeze_frames + 1),
+        "lift_render_ms": 1000 * (render_s - squeeze_render_s) / lift_frames,
+        "layered_share": world.render_counts["layered"] / max(sum(world.render_counts.values()), 1),
         "physics_ms": 1000 * physics_s / frames,
         "lifted": world.ground_truth().lifted,
     }
@@ -93,15 +97,16 @@ def main(argv=None):
     )
     print(
         "| scene | kind | drawing | RTF (wall) | RTF (cpu) | target | RTF/target | render ms/frame "
-        "| render ms squeeze / lift | physics ms/frame | lifted |"
+        "| render ms squeeze / lift | layered frames | physics ms/frame | lifted |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         target = TARGETS[r["kind"]]
         print(
             f"| {r['object']} | {r['kind']} | {r['drawing']} | {r['rtf']:.2f}x | "
             f"{r['cpu_rtf']:.2f}x | {target:.1f}x | {r['rtf'] / target:.2f} | "
             f"{r['render_ms']:.1f} | {r['squeeze_render_ms']:.1f} / {r['lift_render_ms']:.1f} | "
+            f"{100 * r['layered_share']:.0f} % | "
             f"{r['physics_ms']:.1f} | {r['lifted']} |"
         )
     if len(draws) > 1:

@@ -219,7 +219,7 @@ def _densify(profile, step):
     keep TinyRenderer's bounding-box scan close to the pixels drawn (measured 1.3-1.6x cheaper
     for the bottle at 1 cm than with full-height side strips and a one-ring cap)."""
     out = [tuple(profile[0])]
-    for (r0, z0), (r1, z1) in zip(profile[:-1], profile[1:], strict=True):
+    for (r0, z0), (r1, z1) in zip(profile[:-1], profile[1:], strict=False):
         pieces = max(1, int(math.ceil(math.hypot(r1 - r0, z1 - z0) / step)))
         out += [
             (r0 + (r1 - r0) * k / pieces, z0 + (z1 - z0) * k / pieces) for k in range(1, pieces + 1)

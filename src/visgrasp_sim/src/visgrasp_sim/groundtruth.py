@@ -118,6 +118,10 @@ class PinholeCamera:
         sx = sy = 1.0
         ox = oy = 0.0
         if window is not None:
+            if len(window) != 4 or not all(
+                isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in window
+            ):
+                raise ValueError(f"render window must be 4 integers, got {window}")
             u0, v0, w, h = window
             if not (0 <= u0 and 0 <= v0 and w >= 1 and h >= 1):
                 raise ValueError(f"bad render window {window}")

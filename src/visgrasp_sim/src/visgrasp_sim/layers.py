@@ -10,9 +10,9 @@ not. Two facts make most of a frame reusable:
 - The object covers a part of the image. It is drawn alone in its pixel rectangle
   (`window_around` its projected vertices, an off-centre projection) and composited by depth.
 
-What TinyRenderer draws in one pass is the same as these layers composited by depth, because
-nothing is transparent and nothing casts shadows; the table is ray-cast beneath both
-(`backdrop.TableBackdrop`).
+One TinyRenderer pass and these layers composited by depth agree, because nothing is
+transparent and nothing casts shadows, up to a kept layer's tolerance and depth ties where a
+finger touches the object; the table is ray-cast beneath both (`backdrop.TableBackdrop`).
 """
 
 from __future__ import annotations
@@ -59,7 +59,8 @@ class KeptLayer:
 
     The state is a dict of named arrays (for example finger joints, or object vertices in the
     camera frame); each name has a tolerance on the largest absolute change. `settled` says
-    whether the state held still since the previous call, when a new drawing is worth keeping.
+    whether the state held still since the last time it was asked (the world asks on frames
+    the kept drawing does not match), when a new drawing is worth keeping.
     """
 
     def __init__(self, tolerances: dict):
@@ -89,7 +90,7 @@ class KeptLayer:
         return self._drawing is not None and self._close(self._state, state)
 
     def settled(self, state) -> bool:
-        """Whether this state matches the one seen at the previous call (remembers this one)."""
+        """Whether this state matches the one seen when last asked (remembers this one)."""
         same = self._close(self._seen, state)
         self._seen = self._snapshot(state)
         return same

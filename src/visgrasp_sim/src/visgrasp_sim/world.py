@@ -74,6 +74,7 @@ FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
 HAND_DOWN = (1.0, 0.0, 0.0, 0.0)  # panda_hand z down, fingers along world y
 FINGER_TIP_OFFSET = 0.105  # panda_hand origin -> point between the finger pads [m]
 PAD_HALF_WIDTH = 0.01  # [m] half the width of a Franka Hand finger pad
+OBJECT_RGBA = (1.0, 1.0, 1.0, 1.0)  # the object's colour (its texture shows unchanged)
 
 
 def load_yaml_config(value, default_name):
@@ -219,6 +220,7 @@ class World:
         self._object_layer = KeptLayer(
             {"points": float(render.get("object_tolerance", 2e-5)), "rotation": rotation}
         )
+        self.render_counts = {"layered": 0, "single": 0}  # frames by how render() drew them
         self.catalogue = catalogue if catalogue is not None else cat.load_catalogue()
         self._own_assets = assets_dir is None
         self.assets_dir = assets_dir or tempfile.mkdtemp(prefix="visgrasp_sim_")
@@ -458,9 +460,9 @@ class World:
                 rollingFriction=0.0001,
             )
         p.changeVisualShape(
-            self.object, -1, textureUniqueId=p.loadTexture(a.texture_png), rgbaColor=[1, 1, 1, 1]
+            self.object, -1, textureUniqueId=p.loadTexture(a.texture_png), rgbaColor=OBJECT_RGBA
         )
-        self._object_colours = [(-1, (1.0, 1.0, 1.0, 1.0))]
+        self._object_colours = [(-1, OBJECT_RGBA)]
 
     def _write_robot_urdf(self):
         src = os.path.join(pybullet_data.getDataPath(), self.config["robot"]["urdf"])
@@ -683,6 +685,7 @@ class World:
         return rgb, zbuf, np.asarray(seg).reshape(shape) if segmentation else None
 
     def _show(self, body, colours, visible):
+        # Per link: every visual shape of the link (one each here) takes the colour.
         for link, rgba in colours:
             self._p.changeVisualShape(
                 body, link, rgbaColor=[*rgba[:3], rgba[3] if visible else 0.0]
@@ -694,15 +697,14 @@ class World:
 
     def _object_state(self, world_from_optical):
         vertices, _ = self.object_surface()
-        optical_from_world = np.linalg.inv(world_from_optical)
-        points = vertices @ optical_from_world[:3, :3].T + optical_from_world[:3, 3]
-        return {"points": points, "rotation": world_from_optical[:3, :3]}
+        rotation, origin = world_from_optical[:3, :3], world_from_optical[:3, 3]
+        return {"points": (vertices - origin) @ rotation, "rotation": rotation}
 
     def _draw_alone(self, world_from_optical, hide, window=None):
         """TinyRenderer (rgb, z-buffer) with the bodies in hide [(body, colours)] hidden."""
-        for body, colours in hide:
-            self._show(body, colours, False)
         try:
+            for body, colours in hide:
+                self._show(body, colours, False)
             rgb, zbuf, _ = self._tiny_render(world_from_optical, False, window)
         finally:
             for body, colours in hide:
@@ -718,7 +720,6 @@ class World:
         object_kept = obj.current(object_state)
         if not robot.current(robot_state):
             if not (robot.settled(robot_state) or object_kept):
-                obj.clear()
                 return None
             hide = [(self.object, self._object_colours)]
             robot.store(robot_state, self._draw_alone(world_from_optical, hide))
@@ -748,6 +749,7 @@ class World:
         layered = None
         if self._backdrop is not None and self._layered:
             layered = self._render_layers(world_from_optical, mask if segmentation else None)
+        self.render_counts["layered" if layered is not None else "single"] += 1
         if layered is not None:
             rgb, zbuf = layered
         else:

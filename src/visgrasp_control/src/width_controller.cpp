@@ -41,6 +41,7 @@ const NumericField kFields[] = {
     {"w_max", &LawParams::w_max, nullptr},
     {"w_initial", &LawParams::w_initial, nullptr},
     {"d_filter_tau", &LawParams::d_filter_tau, nullptr},
+    {"sf_filter_tau", &LawParams::sf_filter_tau, nullptr},
     {"max_width_rate", &LawParams::max_width_rate, nullptr},
     {"dead_band", &LawParams::dead_band, nullptr},
     {"windup_margin", &LawParams::windup_margin, nullptr},
@@ -93,6 +94,7 @@ void validateParams(const LawParams& p) {
     reject("w_initial", p.w_initial, "must be in [w_min, w_max]");
   }
   requireNonNegative("d_filter_tau", p.d_filter_tau);
+  requireNonNegative("sf_filter_tau", p.sf_filter_tau);
   requireNonNegative("max_width_rate", p.max_width_rate);
   requireNonNegative("dead_band", p.dead_band);
   if (p.dead_band >= p.w_max - p.w_min) reject("dead_band", p.dead_band, "must be < w_max - w_min");
@@ -183,12 +185,22 @@ void WidthController::configure(const LawParams& params) {
   output_width_ = clampWidth(params_, output_width_);
 }
 
+namespace {
+
+// First-order low-pass step toward sample (tau 0: the sample itself).
+void lowPass(double* state, double sample, double dt, double tau) {
+  *state = tau > 0.0 ? *state + dt / (tau + dt) * (sample - *state) : sample;
+}
+
+}  // namespace
+
 void WidthController::reset(double initial_width) {
   procrustes_.clear();
   const double start = std::isfinite(initial_width) ? initial_width : params_.w_initial;
   law_width_ = clampWidth(params_, start);
   output_width_ = law_width_;
   filtered_d_ = 0.0;
+  filtered_sf_ = 1.0;
   contact_seen_ = false;
   narrowest_since_contact_ = std::numeric_limits<double>::infinity();
   contact_width_ = std::numeric_limits<double>::quiet_NaN();
@@ -231,6 +243,7 @@ ControlOutput WidthController::process(double stamp, const PointView& points) {
     last_seen_stamp_ = stamp;
     have_stamp_ = true;
     filtered_d_ = 0.0;
+    filtered_sf_ = 1.0;
     sf_window_fill_ = 0;
     sf_window_next_ = 0;
     out.initial = true;
@@ -253,13 +266,10 @@ ControlOutput WidthController::process(double stamp, const PointView& points) {
 
   const double dt = stamp - last_stamp_;
   last_stamp_ = stamp;
-  if (params_.d_filter_tau > 0.0) {
-    filtered_d_ += dt / (params_.d_filter_tau + dt) * (signals.dissimilarity - filtered_d_);
-  } else {
-    filtered_d_ = signals.dissimilarity;
-  }
+  lowPass(&filtered_d_, signals.dissimilarity, dt, params_.d_filter_tau);
+  lowPass(&filtered_sf_, signals.scaling_factor, dt, params_.sf_filter_tau);
   const double d = filtered_d_;
-  const double sf = signals.scaling_factor;
+  const double sf = filtered_sf_;
   const double d_ref = referenceDissimilarity(params_, sf);
 
   bool reopen_capped = false;

@@ -65,6 +65,7 @@ TEST(Laws, PaperDefaults) {
   EXPECT_DOUBLE_EQ(p.w_max, 0.08);
   EXPECT_DOUBLE_EQ(p.w_min, 0.01);
   EXPECT_EQ(p.d_filter_tau, 0.0);
+  EXPECT_EQ(p.sf_filter_tau, 0.0);
   EXPECT_EQ(p.max_width_rate, 0.0);
   EXPECT_EQ(p.dead_band, 0.0);
   EXPECT_EQ(p.windup_margin, 0.0);
@@ -204,6 +205,38 @@ TEST(Controller, LowPassOnDissimilarity) {
   EXPECT_NEAR(out.dissimilarity, 500.0, 1e-9);
   const double sf = std::sqrt(20.0 / 8.0);
   EXPECT_NEAR(out.width, 0.05 - 7e-6 * (75 + 500 * (1 - sf) - 500.0), 1e-12);
+}
+
+TEST(Controller, LowPassOnScalingFactor) {
+  vc::LawParams p;
+  p.mode = vc::GraspMode::kRigid;
+  p.sf_filter_tau = 0.1;
+  vc::WidthController c(p);
+  c.process(0.0, view(scaledSquare(1.0)));
+  const auto out = c.process(0.1, view(scaledSquare(0.85)));  // alpha = 0.5: s_f 0.925
+  EXPECT_NEAR(out.scaling_factor, 0.925, 1e-12);
+  EXPECT_NEAR(out.width, (0.925 - 0.85) * 0.07 / 0.15 + 0.01, 1e-12);
+  // A new epoch starts the filter again from 1.
+  c.reset(0.08);
+  c.process(1.0, view(scaledSquare(1.0)));
+  EXPECT_NEAR(c.process(1.1, view(scaledSquare(0.9))).scaling_factor, 0.95, 1e-12);
+}
+
+TEST(Controller, FilteredScalingFactorConvergesUnderNoise) {
+  // s_f jittering +-1 % around a steady value never passes the 0.005 range test unfiltered.
+  for (const double tau : {0.0, 1.0}) {
+    vc::LawParams p;
+    p.mode = vc::GraspMode::kRigid;
+    p.sf_filter_tau = tau;
+    vc::WidthController c(p);
+    c.process(0.0, view(scaledSquare(1.0)));
+    bool converged = false;
+    for (int i = 1; i <= 150; ++i) {
+      const double scale = 0.95 + (i % 2 == 0 ? 0.01 : -0.01);
+      converged = c.process(i / 30.0, view(scaledSquare(scale))).converged || converged;
+    }
+    EXPECT_EQ(converged, tau > 0.0) << "tau " << tau;
+  }
 }
 
 TEST(Controller, MaxWidthRate) {
@@ -420,6 +453,7 @@ TEST(Params, InvalidValuesNameTheParameter) {
       {"w_min", -0.01},
       {"w_initial", 0.2},
       {"d_filter_tau", -1.0},
+      {"sf_filter_tau", -1.0},
       {"max_width_rate", -0.1},
       {"dead_band", -0.001},
       {"dead_band", 0.07},

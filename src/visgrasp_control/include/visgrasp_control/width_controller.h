@@ -17,7 +17,8 @@ const char* modeName(GraspMode mode);
 // Accepts "deformable" or "rigid"; returns false otherwise.
 bool parseMode(const std::string& text, GraspMode* mode);
 
-// Defaults are the paper's values. Extras (d_filter_tau, max_width_rate, dead_band) are off at 0.
+// Defaults are the paper's values. Extras (d_filter_tau, sf_filter_tau, max_width_rate, dead_band)
+// are off at 0.
 struct LawParams {
   GraspMode mode = GraspMode::kDeformable;
   double gamma = 1e4;             // dissimilarity gain Gamma
@@ -30,6 +31,7 @@ struct LawParams {
   double w_max = 0.08;            // [m]
   double w_initial = 0.08;        // [m] width before the first law step
   double d_filter_tau = 0.0;      // [s] first-order low-pass on D; 0 = off
+  double sf_filter_tau = 0.0;     // [s] first-order low-pass on s_f; 0 = off
   double max_width_rate = 0.0;    // [m/s] width slew limit; 0 = off
   double dead_band = 0.0;         // [m] output changes only by more than this; 0 = off
   double windup_margin = 0.0;     // [m] deformable: never below measured width - margin; 0 = off
@@ -109,6 +111,7 @@ class WidthController {
   double law_width_ = 0.0;
   double output_width_ = 0.0;
   double filtered_d_ = 0.0;
+  double filtered_sf_ = 1.0;
   double measured_width_ = std::numeric_limits<double>::quiet_NaN();
   // D reached d_min since G0 (the fingers touch the object); narrowest measured width since.
   bool contact_seen_ = false;

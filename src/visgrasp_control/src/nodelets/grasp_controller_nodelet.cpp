@@ -76,6 +76,7 @@ LawParams lawFromConfig(const Config& c, GraspMode mode) {
   p.w_max = c.w_max;
   p.w_initial = c.w_initial;
   p.d_filter_tau = c.d_filter_tau;
+  p.sf_filter_tau = c.sf_filter_tau;
   p.max_width_rate = c.max_width_rate;
   p.dead_band = c.dead_band;
   p.windup_margin = c.windup_margin;

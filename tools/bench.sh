@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Runs every benchmark script (src/*/bench/*.sh) and tests/bench/locate_accuracy.py. Benchmarks
-# print figures and never fail on timing; a script that crashes is reported and makes this exit
-# non-zero.
+# Runs every benchmark script (src/*/bench/*.sh), tests/bench/locate_accuracy.py and
+# tests/bench/sf_noise.py. Benchmarks print figures and never fail on timing; a script that
+# crashes is reported and makes this exit non-zero.
 set -uo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 devel=$root/${2:-devel}
@@ -19,4 +19,7 @@ for script in "$root"/src/*/bench/*.sh; do
 done
 echo "=== tests/bench/locate_accuracy.py"
 python3 "$root/tests/bench/locate_accuracy.py" || { echo "benchmark failed: locate_accuracy"; status=1; }
+echo "=== tests/bench/sf_noise.py"
+python3 "$root/tests/bench/sf_noise.py" 2>/dev/null | grep -v '^b3Printf\|^argv\|^pybullet build\|^Nodes:\|^Links:\|^Faces:\|^Tetras:' \
+  || { echo "benchmark failed: sf_noise"; status=1; }
 exit $status

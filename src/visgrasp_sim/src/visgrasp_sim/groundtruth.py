@@ -58,6 +58,11 @@ def pose_matrix(position, quat) -> np.ndarray:
     return t
 
 
+def to_frame(points_world, world_from_frame: np.ndarray) -> np.ndarray:
+    """World points (N, 3) in the frame of a rigid pose world_from_frame (4x4)."""
+    return (np.asarray(points_world, float) - world_from_frame[:3, 3]) @ world_from_frame[:3, :3]
+
+
 @dataclass
 class PinholeCamera:
     width: int = 320

@@ -65,7 +65,13 @@ from visgrasp_sim import gripper as gl
 from visgrasp_sim import tetmesh, textures
 from visgrasp_sim.backdrop import TableBackdrop
 from visgrasp_sim.fileio import atomic_write
-from visgrasp_sim.groundtruth import PinholeCamera, matrix_to_quat, pose_matrix, quat_to_matrix
+from visgrasp_sim.groundtruth import (
+    PinholeCamera,
+    matrix_to_quat,
+    pose_matrix,
+    quat_to_matrix,
+    to_frame,
+)
 from visgrasp_sim.layers import KeptLayer, composite, window_around
 
 CONFIG_DIR = os.path.join(cat.PACKAGE_DIR, "config")
@@ -697,8 +703,8 @@ class World:
 
     def _object_state(self, world_from_optical):
         vertices, _ = self.object_surface()
-        rotation, origin = world_from_optical[:3, :3], world_from_optical[:3, 3]
-        return {"points": (vertices - origin) @ rotation, "rotation": rotation}
+        points = to_frame(vertices, world_from_optical)
+        return {"points": points, "rotation": world_from_optical[:3, :3]}
 
     def _draw_alone(self, world_from_optical, hide, window=None):
         """TinyRenderer (rgb, z-buffer) with the bodies in hide [(body, colours)] hidden."""
@@ -857,9 +863,7 @@ class World:
             compression = 1.0
         height = lowest - self.table_top
         points = self._object_points_world()
-        optical = self.camera_pose()
-        inv = np.linalg.inv(optical)
-        points_cam = points @ inv[:3, :3].T + inv[:3, 3]
+        points_cam = to_frame(points, self.camera_pose())
         pixels, inside = self.camera.project(points_cam)
         visible = inside.copy()
         if frame is not None:

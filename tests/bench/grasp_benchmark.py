@@ -4,7 +4,8 @@
 Methods: visual (this project's law), fixed_width and force (baselines, no perception), and the
 visual law under faults: visual_drop (20 % dropped frames), visual_noise (1 px tracking noise),
 visual_latency (100 ms perception latency), visual_franka (franka gripper timing), and
-visual_noise_filtered (1 px noise with the controller's sf_filter_tau at 1 s). Each group of
+visual_filtered and visual_noise_filtered (nominal and 1 px noise with the controller's
+sf_filter_tau at 1 s). Each group of
 methods that shares a stack configuration runs in a child process with its own roslaunch/master.
 
 usage (after sourcing the devel space, with the venv python):
@@ -41,6 +42,7 @@ GROUPS = {
     "nominal": ["gripper_timing:=ideal"],
     "drop": ["gripper_timing:=ideal", "drop_probability:=0.2"],
     "noise": ["gripper_timing:=ideal", "noise_px:=1.0"],
+    "filtered": ["gripper_timing:=ideal", "sf_filter_tau:=1.0"],
     "noise_filtered": ["gripper_timing:=ideal", "noise_px:=1.0", "sf_filter_tau:=1.0"],
     "latency": ["gripper_timing:=ideal", "latency:=0.1"],
     "franka": ["gripper_timing:=franka"],
@@ -51,6 +53,7 @@ METHODS = {
     "force": ("nominal", "force"),
     "visual_drop": ("drop", "visual"),
     "visual_noise": ("noise", "visual"),
+    "visual_filtered": ("filtered", "visual"),
     "visual_noise_filtered": ("noise_filtered", "visual"),
     "visual_latency": ("latency", "visual"),
     "visual_franka": ("franka", "visual"),

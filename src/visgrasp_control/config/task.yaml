@@ -30,8 +30,11 @@ hand_orientation: [0.7071068, 0.7071068, 0.0, 0.0]   # hand z down, fingers alon
 # the sim, along x ~4-10 deg; the tracked shape then changes although the object is held)
 keep_start_orientation: false
 grasp_height: 0.035                       # grasp point above the table [m]
-grasp_heights: {bottle: 0.105, can: 0.08, lettuce: 0.025, mozzarella: 0.0215, croissant: 0.0175,
-                paper_towel_roll: 0.055}  # the simulator catalogue's grasp heights
+# Per object (the simulator catalogue's). The Franka Hand's palm is 3.5 cm above the pad centre:
+# the rigid objects' heights keep it >= 5 mm above their tops at +5 % size (the benchmark's
+# jitter); at 0.105 a bottle 5 % taller was pressed by the palm, tilted and lost its points.
+grasp_heights: {bottle: 0.117, can: 0.092, lettuce: 0.025, mozzarella: 0.0215, croissant: 0.0175,
+                paper_towel_roll: 0.055}
 tcp_offset: 0.105                         # used when robot_description lacks tcp_frame
 tcp_frame: panda_grasptarget
 approach_height: 0.08

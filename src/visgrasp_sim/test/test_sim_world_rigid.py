@@ -5,7 +5,7 @@ import pytest
 from gripper_wait import first_gripper_result
 from visgrasp_sim.catalogue import Jitter
 from visgrasp_sim.groundtruth import scaling_factor
-from visgrasp_sim.world import World
+from visgrasp_sim.world import FINGER_TIP_OFFSET, PALM_ABOVE_PADS, PALM_CLEARANCE, World
 
 from visgrasp_sim import gripper as gl
 
@@ -40,6 +40,36 @@ def test_bottle_lifts_only_when_squeezed_past_threshold(world):
     assert tight.in_contact and tight.slip < 0.02
     assert scaling_factor(start.pixels, tight.pixels) == pytest.approx(1.0, abs=0.05)
     assert tight.compression == 1.0  # rigid
+
+
+def tall_seed(world, name, jitter):
+    nominal = world.catalogue.get(name).height
+    return next(
+        s for s in range(100) if world.catalogue.get(name, s, jitter).height > 1.03 * nominal
+    )
+
+
+@pytest.mark.parametrize("name", ["bottle", "can"])
+def test_palm_clears_a_taller_object_at_the_grasp_height(world, name):
+    jitter = Jitter(size=0.05)
+    spec = world.reset(name, tall_seed(world, name, jitter), jitter)
+    p, robot = world._p, world.robot
+    hand_link = next(
+        j for j in range(p.getNumJoints(robot)) if p.getJointInfo(robot, j)[12] == b"panda_hand"
+    )
+    pads_z = world.hand_pose()[0][2] - FINGER_TIP_OFFSET
+    palm_z = p.getAABB(robot, hand_link)[0][2]
+    assert palm_z - pads_z == pytest.approx(PALM_ABOVE_PADS, abs=0.001)
+    assert palm_z >= world.table_top + spec.height + PALM_CLEARANCE - 0.001
+    world.step_for(1.0)
+    assert not p.getContactPoints(robot, world.object, hand_link)
+    tilt = np.degrees(2 * np.arcsin(np.hypot(*world.object_pose()[1][:2])))
+    assert tilt < 0.3
+    # 5 mm lower the palm presses on the top (the old fixed bottle height at this size).
+    hand = world.hand_pose()[0] - [0.0, 0.0, PALM_CLEARANCE + 0.005]
+    world.reset(name, tall_seed(world, name, jitter), jitter, hand_position=hand)
+    world.step_for(0.5)
+    assert world._p.getContactPoints(world.robot, world.object, hand_link)
 
 
 def test_render_mask_and_projections_agree(world):

@@ -79,6 +79,10 @@ ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
 FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
 HAND_DOWN = (1.0, 0.0, 0.0, 0.0)  # panda_hand z down, fingers along world y
 FINGER_TIP_OFFSET = 0.105  # panda_hand origin -> point between the finger pads [m]
+# The hand's collision mesh ends 3.5 cm above the pad centre: an object taller than the grasp
+# height + this touches the palm (a bottle pressed there tilted and lost its tracked points).
+PALM_ABOVE_PADS = 0.035  # [m]
+PALM_CLEARANCE = 0.005  # [m] gap World.grasp_height leaves between the object top and the palm
 PAD_HALF_WIDTH = 0.01  # [m] half the width of a Franka Hand finger pad
 OBJECT_RGBA = (1.0, 1.0, 1.0, 1.0)  # the object's colour (its texture shows unchanged)
 
@@ -328,9 +332,11 @@ class World:
 
     @staticmethod
     def grasp_height(spec):
-        """Height of the finger-pad centre above the table for this object."""
+        """Height of the finger-pad centre above the table for this object: its middle, or as
+        low as the palm clears its top by PALM_CLEARANCE, and 1 cm below the top at most."""
         h = spec.height
-        return max(0.012, min(max(h / 2.0, h - 0.035), h - 0.01))
+        lowest = h - PALM_ABOVE_PADS + PALM_CLEARANCE
+        return max(0.012, min(max(h / 2.0, lowest), h - 0.01))
 
     def _build_table(self):
         p, t = self._p, self.config["table"]

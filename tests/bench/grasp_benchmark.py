@@ -3,10 +3,11 @@
 
 Methods: visual (this project's law), fixed_width and force (baselines, no perception), and the
 visual law under faults: visual_drop (20 % dropped frames), visual_noise (1 px tracking noise),
-visual_latency (100 ms perception latency), visual_franka (franka gripper timing), and
-visual_filtered and visual_noise_filtered (nominal and 1 px noise with the controller's
-sf_filter_tau at 1 s). Each group of
-methods that shares a stack configuration runs in a child process with its own roslaunch/master.
+visual_latency (100 ms perception latency), visual_franka (franka gripper timing). `visual*` run
+the shipped controller config (sf_filter_tau 1 s); visual_unfiltered and visual_noise_unfiltered
+run the paper's law (sf_filter_tau 0, nominal and 1 px noise), and visual_filtered and
+visual_noise_filtered set 1 s explicitly. Each group of methods that shares a stack
+configuration runs in a child process with its own roslaunch/master.
 
 usage (after sourcing the devel space, with the venv python):
   grasp_benchmark.py [--n 20] [--first-trial 0] [--objects bottle,lettuce,...]
@@ -44,6 +45,8 @@ GROUPS = {
     "noise": ["gripper_timing:=ideal", "noise_px:=1.0"],
     "filtered": ["gripper_timing:=ideal", "sf_filter_tau:=1.0"],
     "noise_filtered": ["gripper_timing:=ideal", "noise_px:=1.0", "sf_filter_tau:=1.0"],
+    "unfiltered": ["gripper_timing:=ideal", "sf_filter_tau:=0.0"],
+    "noise_unfiltered": ["gripper_timing:=ideal", "noise_px:=1.0", "sf_filter_tau:=0.0"],
     "latency": ["gripper_timing:=ideal", "latency:=0.1"],
     "franka": ["gripper_timing:=franka"],
 }
@@ -55,9 +58,13 @@ METHODS = {
     "visual_noise": ("noise", "visual"),
     "visual_filtered": ("filtered", "visual"),
     "visual_noise_filtered": ("noise_filtered", "visual"),
+    "visual_unfiltered": ("unfiltered", "visual"),
+    "visual_noise_unfiltered": ("noise_unfiltered", "visual"),
     "visual_latency": ("latency", "visual"),
     "visual_franka": ("franka", "visual"),
 }
+# The methods; the filter variants run on request.
+DEFAULT_METHODS = [m for m in METHODS if not m.endswith("filtered")]
 DEFAULT_OBJECTS = "bottle,can,lettuce,mozzarella,croissant,paper_towel_roll"
 JITTER = {"pose_jitter": 0.5, "size_jitter": 0.05, "friction_jitter": 0.1, "stiffness_jitter": 0.2}
 SOFT = {"lettuce", "mozzarella", "croissant", "paper_towel_roll"}
@@ -291,7 +298,7 @@ def main() -> int:
         "--first-trial", type=int, default=0, help="trial k uses seed 1000 k + 17 (rerun one)"
     )
     parser.add_argument("--objects", default=DEFAULT_OBJECTS)
-    parser.add_argument("--methods", default=",".join(METHODS))
+    parser.add_argument("--methods", default=",".join(DEFAULT_METHODS))
     parser.add_argument("--out", default=os.path.join(ROOT, "results", "bench"))
     parser.add_argument("--timeout", type=float, default=240.0)
     parser.add_argument("--fit-prior", default="", help="calibrate objects, write the prior here")

@@ -24,7 +24,9 @@ w_min: 0.01
 w_max: 0.08
 w_initial: 0.08
 d_filter_tau: 0.0
-sf_filter_tau: 0.0          # [s] low-pass on s_f (rigid law, D_ref, convergence); 0 = off
+sf_filter_tau: 1.0          # [s] low-pass on s_f (rigid law, D_ref, convergence); 0 = off (the
+                            # paper's law). 1 px tracking noise kept the unfiltered law from ever
+                            # converging (s_f range ~3 % vs 0.5 %); see the controller README.
 max_width_rate: 0.0
 dead_band: 0.0
 windup_margin: 0.003        # [m] deformable: command at most this far below the measured width

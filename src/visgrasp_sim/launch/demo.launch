@@ -13,7 +13,7 @@
   <arg name="tracker" default="lk"/>
   <arg name="k" default="4" doc="tracked points per object (the paper: 4)"/>
   <arg name="d_filter_tau" default="0.0" doc="controller low-pass on D [s] (0: off)"/>
-  <arg name="sf_filter_tau" default="0.0" doc="controller low-pass on s_f [s] (0: off)"/>
+  <arg name="sf_filter_tau" default="1.0" doc="controller low-pass on s_f [s] (0: off, the paper's law)"/>
   <arg name="max_width_rate" default="0.0" doc="controller width rate limit [m/s] (0: off)"/>
   <arg name="record_bag" default="" doc="bag path to record the run into (empty: none)"/>
   <arg name="calibration_file" default="$(arg out_dir)/calibration.json"/>

@@ -3,11 +3,12 @@
 
 Methods: visual (this project's law), fixed_width and force (baselines, no perception), and the
 visual law under faults: visual_drop (20 % dropped frames), visual_noise (1 px tracking noise),
-visual_latency (100 ms perception latency), visual_franka (franka gripper timing). `visual*` run
-the shipped controller config (sf_filter_tau 1 s); visual_unfiltered and visual_noise_unfiltered
-run the paper's law (sf_filter_tau 0, nominal and 1 px noise), and visual_filtered and
-visual_noise_filtered set 1 s explicitly. Each group of methods that shares a stack
-configuration runs in a child process with its own roslaunch/master.
+visual_latency (100 ms perception latency), visual_franka (franka gripper timing): these seven are
+the default. `visual*` run the shipped controller config (sf_filter_tau 1 s). On request:
+visual_unfiltered and visual_noise_unfiltered run the paper's law (sf_filter_tau 0, nominal and
+1 px noise); visual_filtered and visual_noise_filtered set 1 s explicitly, the same as visual and
+visual_noise with the shipped config. Each group of methods that shares a stack configuration
+runs in a child process with its own roslaunch/master.
 
 usage (after sourcing the devel space, with the venv python):
   grasp_benchmark.py [--n 20] [--first-trial 0] [--objects bottle,lettuce,...]

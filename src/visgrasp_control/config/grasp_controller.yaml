@@ -1,4 +1,5 @@
-# Grasp controller (visgrasp_control/GraspControllerNodelet). Law values are the paper's.
+# Grasp controller (visgrasp_control/GraspControllerNodelet). Law values are the paper's; the
+# extras that are on are marked below.
 # Loaded into the node's private namespace (~); the law/frames/hand keys are live-tunable
 # through dynamic_reconfigure.
 mode: deformable            # deformable | rigid: used when StartGrasp asks for it or StiffNET is absent
@@ -13,7 +14,8 @@ rigid_contact_grasp: true
 contact_stall_band: 0.0005  # [m]
 contact_min_goal_age: 1.5   # [s]
 
-# Law (paper values; of the extras only the windup/release margins are on, for the hand latency)
+# Law (paper values). Extras on: sf_filter_tau (tracking noise), windup/release margins (hand
+# latency), free_windup_margin, max_reopen and max_squeeze (see the controller README).
 gamma: 10000.0
 omega: 500.0
 adaptation_gain: 7.0e-6

@@ -30,11 +30,12 @@ hand_orientation: [0.7071068, 0.7071068, 0.0, 0.0]   # hand z down, fingers alon
 # the sim, along x ~4-10 deg; the tracked shape then changes although the object is held)
 keep_start_orientation: false
 grasp_height: 0.035                       # grasp point above the table [m]
-# Per object (the simulator catalogue's). The Franka Hand's palm is 3.5 cm above the pad centre:
-# the rigid objects' heights keep it >= 5 mm above their tops at +5 % size (the benchmark's
-# jitter); at 0.105 a bottle 5 % taller was pressed by the palm, tilted and lost its points.
+# Per object, for the simulator catalogue's objects. The Franka Hand's palm is 3.5 cm above the
+# pad centre: objects grasped above their middle (bottle, can, roll) keep it >= 5 mm above their
+# tops at +5 % size (the benchmark's jitter); at 0.105 a bottle 3.4 % taller was pressed by the
+# palm, tilted and lost its points. The round ones are held at or below their middle.
 grasp_heights: {bottle: 0.117, can: 0.092, lettuce: 0.025, mozzarella: 0.0215, croissant: 0.0175,
-                paper_towel_roll: 0.055}
+                paper_towel_roll: 0.065}
 tcp_offset: 0.105                         # used when robot_description lacks tcp_frame
 tcp_frame: panda_grasptarget
 approach_height: 0.08

@@ -12,9 +12,10 @@
   <arg name="segmenter" default="grabcut"/>
   <arg name="tracker" default="lk"/>
   <arg name="k" default="4" doc="tracked points per object (the paper: 4)"/>
-  <arg name="d_filter_tau" default="0.0" doc="controller low-pass on D [s] (0: off)"/>
-  <arg name="sf_filter_tau" default="1.0" doc="controller low-pass on s_f [s] (0: off, the paper's law)"/>
-  <arg name="max_width_rate" default="0.0" doc="controller width rate limit [m/s] (0: off)"/>
+  <!-- Controller overrides; empty: the value in visgrasp_control's config/grasp_controller.yaml -->
+  <arg name="d_filter_tau" default="" doc="controller low-pass on D [s] (0: off)"/>
+  <arg name="sf_filter_tau" default="" doc="controller low-pass on s_f [s] (0: off, the paper's law)"/>
+  <arg name="max_width_rate" default="" doc="controller width rate limit [m/s] (0: off)"/>
   <arg name="record_bag" default="" doc="bag path to record the run into (empty: none)"/>
   <arg name="calibration_file" default="$(arg out_dir)/calibration.json"/>
   <arg name="rviz" default="$(eval optenv('DISPLAY', '') != '')"/>
@@ -58,9 +59,12 @@
     <arg name="manager" value="visgrasp_manager"/>
     <arg name="tracked_points" value="$(eval '/perception/tracked_points_faulty' if str(arg('faults')).lower() in ('true', '1') else '/perception/tracked_points')"/>
   </include>
-  <param name="grasp_controller/d_filter_tau" value="$(arg d_filter_tau)"/>
-  <param name="grasp_controller/sf_filter_tau" value="$(arg sf_filter_tau)"/>
-  <param name="grasp_controller/max_width_rate" value="$(arg max_width_rate)"/>
+  <param if="$(eval arg('d_filter_tau') != '')" name="grasp_controller/d_filter_tau"
+         type="double" value="$(arg d_filter_tau)"/>
+  <param if="$(eval arg('sf_filter_tau') != '')" name="grasp_controller/sf_filter_tau"
+         type="double" value="$(arg sf_filter_tau)"/>
+  <param if="$(eval arg('max_width_rate') != '')" name="grasp_controller/max_width_rate"
+         type="double" value="$(arg max_width_rate)"/>
 
   <node pkg="visgrasp_control" type="pick_and_place_server" name="pick_and_place_server"
         output="$(arg output)">

@@ -53,10 +53,7 @@ def tall_seed(world, name, jitter):
 def test_palm_clears_a_taller_object_at_the_grasp_height(world, name):
     jitter = Jitter(size=0.05)
     spec = world.reset(name, tall_seed(world, name, jitter), jitter)
-    p, robot = world._p, world.robot
-    hand_link = next(
-        j for j in range(p.getNumJoints(robot)) if p.getJointInfo(robot, j)[12] == b"panda_hand"
-    )
+    p, robot, hand_link = world._p, world.robot, world._hand_idx
     pads_z = world.hand_pose()[0][2] - FINGER_TIP_OFFSET
     palm_z = p.getAABB(robot, hand_link)[0][2]
     assert palm_z - pads_z == pytest.approx(PALM_ABOVE_PADS, abs=0.001)
@@ -65,7 +62,7 @@ def test_palm_clears_a_taller_object_at_the_grasp_height(world, name):
     assert not p.getContactPoints(robot, world.object, hand_link)
     tilt = np.degrees(2 * np.arcsin(np.hypot(*world.object_pose()[1][:2])))
     assert tilt < 0.3
-    # 5 mm lower the palm presses on the top (the old fixed bottle height at this size).
+    # With the palm 5 mm into the top (the old fixed bottle height at this size) they touch.
     hand = world.hand_pose()[0] - [0.0, 0.0, PALM_CLEARANCE + 0.005]
     world.reset(name, tall_seed(world, name, jitter), jitter, hand_position=hand)
     world.step_for(0.5)

@@ -29,10 +29,19 @@ DRAWINGS = {
 }
 
 
+SQUEEZE_BELOW_REST = 0.025  # [m] the fingers close to the object's rest width minus this
+SQUEEZE_SPEED = 0.05  # [m/s]
+
+
+def squeeze(world, spec):
+    """Command the fingers SQUEEZE_BELOW_REST narrower than the object's rest width."""
+    width = float(spec.extents()[1])
+    world.set_gripper_width(max(0.0, width - SQUEEZE_BELOW_REST), SQUEEZE_SPEED)
+
+
 def run_scene(world, name, seconds, rate):
     spec = world.reset(name)
-    width = float(spec.extents()[1])
-    world.set_gripper_width(max(0.0, width - 0.025), 0.05)
+    squeeze(world, spec)
     pos, quat = world.hand_pose()
     frames = int(seconds * rate)
     squeeze_frames = frames // 3

@@ -22,6 +22,7 @@ import numpy as np
 import yaml
 
 from visgrasp_sim import catalogue as cat
+from visgrasp_sim.bench import squeeze
 from visgrasp_sim.world import World, load_yaml_config
 
 PHASES = (("rest", 10), ("squeeze", 40), ("lift", 40))
@@ -76,8 +77,7 @@ def run(name: str, variants: list[str]) -> list[dict]:
         for phase, frames in PHASES:
             for scene in scenes:
                 if phase == "squeeze":
-                    width = float(scene["spec"].extents()[1])
-                    scene["world"].set_gripper_width(max(0.0, width - 0.025), 0.05)
+                    squeeze(scene["world"], scene["spec"])
             for i in range(frames):
                 for scene in scenes:
                     _step(scene, phase, i, frames)

@@ -83,6 +83,7 @@ FINGER_TIP_OFFSET = 0.105  # panda_hand origin -> point between the finger pads 
 # height + this touches the palm (a bottle pressed there tilted and lost its tracked points).
 PALM_ABOVE_PADS = 0.035  # [m]
 PALM_CLEARANCE = 0.005  # [m] gap World.grasp_height leaves between the object top and the palm
+PADS_BELOW_TOP = 0.01  # [m] the pad centre at least this far below the object's top
 PAD_HALF_WIDTH = 0.01  # [m] half the width of a Franka Hand finger pad
 OBJECT_RGBA = (1.0, 1.0, 1.0, 1.0)  # the object's colour (its texture shows unchanged)
 
@@ -333,10 +334,10 @@ class World:
     @staticmethod
     def grasp_height(spec):
         """Height of the finger-pad centre above the table for this object: its middle, or as
-        low as the palm clears its top by PALM_CLEARANCE, and 1 cm below the top at most."""
+        low as the palm clears its top by PALM_CLEARANCE, and PADS_BELOW_TOP below the top."""
         h = spec.height
         lowest = h - PALM_ABOVE_PADS + PALM_CLEARANCE
-        return max(0.012, min(max(h / 2.0, lowest), h - 0.01))
+        return max(0.012, min(max(h / 2.0, lowest), h - PADS_BELOW_TOP))
 
     def _build_table(self):
         p, t = self._p, self.config["table"]

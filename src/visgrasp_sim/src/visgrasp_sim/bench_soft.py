@@ -56,16 +56,17 @@ def variant_catalogue(raw: dict, name: str, changes: dict) -> cat.Catalogue:
     return cat.Catalogue(raw)
 
 
-def run(name: str, variants: list[str]) -> list[dict]:
+def run(name: str, variants: list[tuple[str, dict]]) -> list[dict]:
+    """variants: (label, parse_variant's changes) pairs, the first one the reference."""
     with open(cat.DEFAULT_CATALOGUE) as handle:
         raw = yaml.safe_load(handle)
     scenes = []
     try:
-        for text in variants:
+        for text, changes in variants:
             world = World(
                 sim_config=load_yaml_config(None, "sim.yaml"),
                 camera_config={"width": 320, "height": 240, "rate": RATE},
-                catalogue=variant_catalogue(raw, name, parse_variant(text)),
+                catalogue=variant_catalogue(raw, name, changes),
             )
             scenes.append(
                 {"variant": text, "world": world, "cpu": dict.fromkeys(dict(PHASES), 0.0)}
@@ -119,10 +120,8 @@ def main(argv=None):
     parser.add_argument("--object", default="mozzarella")
     parser.add_argument("--variants", default="default,damping=0.005,damping=0,cells=4x4x2")
     args = parser.parse_args(argv)
-    variants = args.variants.split(",")
     try:
-        for text in variants:
-            parse_variant(text)
+        variants = [(text, parse_variant(text)) for text in args.variants.split(",")]
     except ValueError as err:
         parser.error(str(err))
     rows = run(args.object, variants)

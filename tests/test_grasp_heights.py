@@ -23,7 +23,7 @@ def benchmark_size_jitter():
 
 def test_objects_grasped_above_their_middle_clear_the_palm_at_the_benchmark_size_jitter():
     # A round object is held at or below its middle, where the palm is at or near its top by
-    # geometry (lettuce: pads at 0.025 m, palm at its 0.06 m top); those are not checked.
+    # geometry (lettuce: pads at 0.025 m, palm at its 0.06 m top): see the next test.
     size_jitter = benchmark_size_jitter()
     with open(TASK) as handle:
         heights = yaml.safe_load(handle)["grasp_heights"]
@@ -35,3 +35,39 @@ def test_objects_grasped_above_their_middle_clear_the_palm_at_the_benchmark_size
         palm = heights[name] + world.PALM_ABOVE_PADS
         assert palm >= (1 + size_jitter) * height + world.PALM_CLEARANCE, name
         assert heights[name] <= (1 - size_jitter) * height - world.PADS_BELOW_TOP, name
+
+
+def tallest_stiffest_seed(objects, name, jitter):
+    """A seed near the jitter's largest size and stiffness: the least sag under its own weight."""
+    nominal = objects.get(name)
+    return next(
+        seed
+        for seed in range(2000)
+        if objects.get(name, seed, jitter).height > (1 + 0.9 * jitter.size) * nominal.height
+        and objects.get(name, seed, jitter).youngs_modulus
+        > (1 + 0.75 * jitter.stiffness) * nominal.youngs_modulus
+    )
+
+
+@pytest.mark.parametrize("name", ["lettuce", "mozzarella"])
+def test_round_soft_objects_sag_clear_of_the_palm_at_their_grasp_height(name):
+    # By geometry the palm is at (lettuce) or just above (mozzarella) a nominal top, and inside a
+    # 5 % taller one; settled on the table, the balls' own weight lowers their tops by ~5-6 mm.
+    with open(TASK) as handle:
+        pads_height = yaml.safe_load(handle)["grasp_heights"][name]
+    jitter = catalogue.Jitter(size=benchmark_size_jitter(), stiffness=0.2)
+    with world.World(camera_config={"width": 160, "height": 120, "rate": 30.0}) as sim:
+        seed = tallest_stiffest_seed(sim.catalogue, name, jitter)
+        sim.reset(name, seed, jitter)
+        x, y = sim.object_pose()[0][:2]
+        hand_z = sim.table_top + pads_height + world.FINGER_TIP_OFFSET
+        robot, hand_link = sim.robot, sim._hand_idx
+        for lowered, touches in ((0.0, False), (0.008, True)):
+            sim.reset(name, seed, jitter, hand_position=[x, y, hand_z - lowered])
+            sim.step_for(1.0)
+            palm = sim._p.getAABB(robot, hand_link)[0][2]
+            top = sim.object_surface()[0][:, 2].max()
+            contact = bool(sim._p.getContactPoints(robot, sim.object, hand_link))
+            assert contact == touches, (name, lowered, palm, top)
+            if not touches:
+                assert palm - top >= 0.002, (name, palm, top)

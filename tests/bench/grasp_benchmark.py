@@ -12,7 +12,8 @@ runs in a child process with its own roslaunch/master.
 
 usage (after sourcing the devel space, with the venv python):
   grasp_benchmark.py [--n 20] [--first-trial 0] [--objects bottle,lettuce,...]
-                     [--methods visual,fixed_width,...] [--out results/bench] [--center] [--bag]
+                     [--methods visual,fixed_width,...] [--out results/bench]
+                     [--center [fingers|both|off]] [--bag]
 Trial k uses seed 1000 k + 17: `--first-trial 2 --n 1` reruns the third trial alone.
 Writes OUT/grasp_benchmark.json and OUT/grasp_benchmark.md and prints the table; with --bag also
 OUT/GROUP.bag per stack group (`rosrun visgrasp_control plot_run OUT/nominal.bag` plots each goal).
@@ -102,7 +103,10 @@ def run_group(args) -> int:
     if args.fit_prior:
         return run_calibrations(args, runner)
     methods = [m for m in args.methods.split(",") if METHODS[m][0] == args.group]
-    rospy.set_param("/pick_and_place_server/center_on_object", bool(args.center))
+    if args.center:  # else the shipped task.yaml's centring
+        rospy.set_param("/pick_and_place_server/center_on_object", args.center != "off")
+        if args.center != "off":
+            rospy.set_param("/pick_and_place_server/center_axes", args.center)
     for method in methods:
         rospy.set_param("/pick_and_place_server/grasp_method", METHODS[method][1])
         for name in args.objects.split(","):
@@ -238,7 +242,7 @@ def launch_group(group: str, args, part: str) -> list[dict]:
         if args.fit_prior:
             child += ["--fit-prior", args.fit_prior]
         if args.center:
-            child.append("--center")
+            child += ["--center", args.center]
         subprocess.run(child, env=env, check=False)
     finally:
         stop_process_group(stack, 30)
@@ -304,7 +308,13 @@ def main() -> int:
     parser.add_argument("--timeout", type=float, default=240.0)
     parser.add_argument("--fit-prior", default="", help="calibrate objects, write the prior here")
     parser.add_argument(
-        "--center", action="store_true", help="centre the hand on the object seen (task option)"
+        "--center",
+        nargs="?",
+        const="fingers",
+        default="",
+        choices=["fingers", "both", "off"],
+        help="centring on the object seen (task options center_on_object, center_axes): along "
+        "the finger axis (no value), both axes, or off; without the option, task.yaml's",
     )
     parser.add_argument(
         "--bag", action="store_true", help="record each stack group into OUT/GROUP.bag (plot_run)"

@@ -39,10 +39,13 @@ grasp_heights: {bottle: 0.117, can: 0.092, lettuce: 0.025, mozzarella: 0.0215, c
 tcp_offset: 0.105                         # used when robot_description lacks tcp_frame
 tcp_frame: panda_grasptarget
 approach_height: 0.08
-center_on_object: false                   # hand moved over the object seen from approach height
+center_on_object: true                    # hand moved over the object seen from approach height
                                           # (tracked points triangulated from two views)
+center_axes: fingers                      # fingers: only along the finger closing axis, where the
+                                          # located point is within ~2 mm; both: also along the
+                                          # pads (7-16 mm off towards the wrist camera)
 max_center_offset: 0.04                   # [m] farther from pick_pose: object_not_detected
-locate_baseline: 0.04                     # [m] hand moved along world x between the two views
+locate_baseline: 0.04                     # [m] hand moved along the finger axis between the views
 locate_min_parallax: 0.02                 # [rad] rays meeting at less give no depth
 grasp_lift_max: 0.04
 lift_height: 0.06
@@ -54,6 +57,7 @@ grasp_dwell_max: 14.0                     # deformable: arm still while the fing
 dwell_settle: 0.6
 dwell_width_tolerance: 0.0008
 dwell_reference: 0.8                      # dwell ends once D >= 0.8 D_ref (squeezed before lifting)
+                                          # or the law is held at its max_squeeze floor
 min_converge_lift: 0.005                  # CONVERGED counts after this much slow lift
 empty_grasp_width: 0.012                 # closed this far after the grasp: nothing held
 min_points: 3
@@ -70,12 +74,16 @@ timeouts: {service: 5.0, stiffness: 30.0, gripper: 8.0, perception_start: 30.0, 
 gripper: {open_width: 0.08, open_speed: 0.1, min_width: 0.0, max_width: 0.08}
 slip: {drop: 0.12, frames: 4,              # s_f fall = slip; a held soft ball sags ~7 %, a 1.5 cm slip ~13 %
        behind_d_ratio: 1.5,                # slow lift: s_f < 1 - drop and D > 1.5 D_ref = left behind
-       axis_min_share: 0.25}               # held: per image axis, the least shrunk counts
+       axis_min_share: 0.25,               # held: per image axis, the least shrunk counts
+       max_shift: 0.5}                     # held: points' centroid moved > 0.5 x their RMS spread
 # Slipped in the slow lift or the lift off the table: open where it is, back down, grasp again
 # from open with D_min (the law's reference) x d_min_factor, at most `attempts` times (0: end
 # with slip_detected). Grasps after the first use the controller's max_squeeze = max_squeeze
-# (0: unchanged): a croissant held at the first grasp's floor (25 %) was not lifted.
-regrasp: {attempts: 1, d_min_factor: 1.5, max_squeeze: 0.35}
+# (0: unchanged; never tighter than the controller's own bound, 0 there = none): a croissant held
+# at the first grasp's floor (25 %) was not lifted.
+# max_extra_squeeze (deformable): later grasps close at most this fraction of the width the
+# first one held beyond it (controller w_min; a croissant held at 47 mm was closed to 23 mm).
+regrasp: {attempts: 1, d_min_factor: 1.5, max_squeeze: 0.35, max_extra_squeeze: 0.15}
 # Calibration trial (the paper's upward trial): the controller's D_min ramps from start_d_min at
 # d_min_rate [1/s] while the arm lifts; D over the first `window` frames with s_f steady is D_min.
 calibration: {store_path: ~/.ros/visgrasp/calibration.json, window: 15, max_d_min: 500.0,

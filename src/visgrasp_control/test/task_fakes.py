@@ -61,6 +61,8 @@ class FakeWorld:
         self.dissimilarity = 62.0  # >= 0.8 x the reference 75: the dwell ends on settling
         self.closed_width = 0.02
         self.configured_d_min = 10.0
+        self.configured_max_squeeze: float | None = 0.25  # None: cannot be read
+        self.configured_w_min = 0.01
         # Controller state.
         self.controller_phase = PHASE_IDLE
         self.controller_mode = 0
@@ -151,6 +153,13 @@ class FakeWorld:
         if name == "d_min" and value is not None:
             self.configured_d_min = value
         return True, ""
+
+    def controller_get_param(self, name):
+        return {
+            "d_min": self.configured_d_min,
+            "max_squeeze": self.configured_max_squeeze,
+            "w_min": self.configured_w_min,
+        }[name]
 
     def grasp_state(self):
         return self.state

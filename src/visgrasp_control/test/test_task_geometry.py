@@ -11,6 +11,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "python"))
 
 from visgrasp_task.geometry import (  # noqa: E402
     Pose,
+    finger_axis_on_table,
     matrix_to_quaternion,
     pixel_ray,
     quaternion_to_matrix,
@@ -148,3 +149,16 @@ def test_heading_and_turn_about_the_vertical():
     assert turned[:, 0] == pytest.approx([0.0, 1.0, 0.0], abs=1e-9)  # x axis now along world y
     assert turned[:, 2] == pytest.approx([0.0, 0.0, -1.0], abs=1e-9)  # still pointing down
     assert yaw_of(turned_about_vertical(hand_down, 2.0)) == pytest.approx(2.0)
+
+
+def test_finger_axis_on_the_table():
+    # task.yaml's hand: z down, fingers (hand y) along world x.
+    fingers_along_x = [0.7071068, 0.7071068, 0.0, 0.0]
+    assert finger_axis_on_table(fingers_along_x) == pytest.approx([1.0, 0.0], abs=1e-6)
+    turned = turned_about_vertical(fingers_along_x, math.pi / 2)
+    assert finger_axis_on_table(turned) == pytest.approx([0.0, 1.0], abs=1e-6)
+    tilted = turned_about_vertical(fingers_along_x, math.pi / 4)
+    assert finger_axis_on_table(tilted) == pytest.approx([0.5**0.5, 0.5**0.5], abs=1e-6)
+    pointing_along_y = [math.sin(math.pi / 4), 0.0, 0.0, math.cos(math.pi / 4)]  # hand y up
+    with pytest.raises(ValueError, match="vertical"):
+        finger_axis_on_table(pointing_along_y)

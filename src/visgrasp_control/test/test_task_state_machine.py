@@ -13,6 +13,7 @@ from visgrasp_task.geometry import Pose, quaternion_to_matrix
 from visgrasp_task.state_machine import (
     MODE_DEFORMABLE,
     MODE_RIGID,
+    PHASE_IDLE,
     Goal,
     PickAndPlaceTask,
     ScalingWatch,
@@ -145,7 +146,7 @@ def test_hand_is_centred_on_the_object_seen(tmp_path):
     # tracked below the table (on the background) is dropped.
     rim = [[0.52 + 0.013, -0.01 + 0.0075, 0.15], [0.52 + 0.0075, -0.01 + 0.013, 0.15]]
     world.object_points = np.vstack([ring([0.52, -0.01], 0.015, 0.15), rim, [[0.6, 0.1, -0.05]]])
-    task, _ = make_task(world, tmp_path, center_on_object=True)
+    task, _ = make_task(world, tmp_path, center_on_object=True, center_axes="both")
     result = task.run(Goal("lettuce"))
     assert result.success, result.reason
     assert "locate" in [phase for phase, _ in result.phases]
@@ -154,8 +155,25 @@ def test_hand_is_centred_on_the_object_seen(tmp_path):
     assert grasp.position[1] == pytest.approx(-0.01, abs=1e-6)
     assert grasp.position[2] == pytest.approx(HAND_Z)
     assert np.allclose(result.located_point, [0.52, -0.01, 0.15]) and result.located_points == 6
-    # The second view: the hand moved locate_baseline (0.04 m) along x at the approach height.
-    assert max(c.position[0] for c in world.commands) == pytest.approx(0.54)
+    # The second view: the hand moved locate_baseline (0.04 m) along the finger axis (world -y
+    # for this config's hand) at the approach height.
+    assert min(c.position[1] for c in world.commands) == pytest.approx(-0.04)
+    assert max(c.position[0] for c in world.commands) == pytest.approx(0.52)
+
+
+@pytest.mark.parametrize(("yaw", "expected_xy"), [(0.0, [0.5, -0.01]), (np.pi / 2, [0.52, 0.0])])
+def test_hand_is_centred_only_along_the_finger_axis_by_default(tmp_path, yaw, expected_xy):
+    # The test config's hand (180 deg about x) has its fingers along world y; turned a quarter
+    # turn by the pick pose, along world x. The offset along the pads is left alone.
+    world = FakeWorld()
+    world.object_points = ring([0.52, -0.01], 0.015, 0.15)
+    task, _ = make_task(world, tmp_path, center_on_object=True)
+    pick = Pose(PICK["position"], [0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)])
+    result = task.run(Goal("lettuce", pick_pose=pick))
+    assert result.success, result.reason
+    grasp = min(world.commands, key=lambda c: c.position[2])
+    assert grasp.position[:2].tolist() == pytest.approx(expected_xy, abs=1e-6)
+    assert np.allclose(result.located_point, [0.52, -0.01, 0.15])
 
 
 def test_object_far_from_pick_pose_is_refused(tmp_path):
@@ -181,7 +199,7 @@ def test_points_without_parallax_are_not_triangulated(tmp_path):
 def test_tracking_restarted_between_views_is_refused(tmp_path):
     class RestartingWorld(FakeWorld):
         def command_pose(self, pose):
-            if self.tracking and pose.position[0] > self.hand.position[0] + 1e-9:
+            if self.tracking and np.linalg.norm(pose.position[:2] - self.hand.position[:2]) > 1e-9:
                 self.epoch = 2  # perception re-detected while the hand moved
             super().command_pose(pose)
 
@@ -302,12 +320,20 @@ def test_slip_in_the_lift_is_grasped_again_firmer(tmp_path):
     assert not [c for c in world.controller_calls if c[0] == "set_max_squeeze"]
 
 
-def test_regrasp_squeeze_bound_is_set_for_the_second_grasp_and_restored(tmp_path):
+def regrasp_with_controller_bound(tmp_path, configured, mode=None, **regrasp):
+    """A lettuce that slips at the first grasp, the controller's max_squeeze at `configured`."""
     world = FakeWorld()
     world.slip_after_z = 0.17
     world.holds_from_d_min = 14.0
-    task, _ = make_task(world, tmp_path, regrasp={"attempts": 1, "max_squeeze": 0.35})
-    result = task.run(Goal("lettuce"))
+    world.configured_max_squeeze = configured
+    regrasp = {"attempts": 1, "max_squeeze": 0.35, **regrasp}
+    task, _ = make_task(world, tmp_path, regrasp=regrasp)
+    goal = Goal("lettuce") if mode is None else Goal("lettuce", mode_override=mode)
+    return world, task.run(goal)
+
+
+def test_regrasp_squeeze_bound_is_set_for_the_second_grasp_and_restored(tmp_path):
+    world, result = regrasp_with_controller_bound(tmp_path, 0.25)  # the shipped bound
     assert result.success and result.regrasps == 1, result.reason
     calls = [c[0] for c in world.controller_calls]
     starts = [i for i, name in enumerate(calls) if name == "start"]
@@ -321,6 +347,43 @@ def test_regrasp_squeeze_bound_is_set_for_the_second_grasp_and_restored(tmp_path
     task, _ = make_task(world, tmp_path, regrasp={"attempts": 1, "max_squeeze": 0.35})
     assert task.run(Goal("lettuce")).success
     assert not [c for c in world.controller_calls if c[0] == "set_max_squeeze"]
+
+
+def test_regrasp_closes_at_most_max_extra_squeeze_beyond_the_first_grasp(tmp_path):
+    world, result = regrasp_with_controller_bound(tmp_path, 0.25, max_extra_squeeze=0.15)
+    assert result.success and result.regrasps == 1, result.reason
+    calls = [c[0] for c in world.controller_calls]
+    floors = [c for c in world.controller_calls if c[0] == "set_w_min"]
+    held = 0.08 - 0.001 * 19  # the fake closes 1 mm per frame until it converges (frame 20)
+    assert floors[0][1] == pytest.approx(0.85 * held)
+    assert floors[1] == ("set_w_min", None)  # restored at the end
+    starts = [i for i, name in enumerate(calls) if name == "start"]
+    assert starts[0] < calls.index("set_w_min") < starts[1]
+    # No floor in rigid mode (w_min is part of its law), nor one below the configured w_min.
+    world, result = regrasp_with_controller_bound(
+        tmp_path, 0.25, mode=MODE_RIGID, max_extra_squeeze=0.15
+    )
+    assert result.regrasps == 1 and not [c for c in world.controller_calls if c[0] == "set_w_min"]
+    world, result = regrasp_with_controller_bound(tmp_path, 0.25, max_extra_squeeze=0.9)
+    assert result.regrasps == 1 and not [c for c in world.controller_calls if c[0] == "set_w_min"]
+    with pytest.raises(ConfigError, match="max_extra_squeeze"):
+        config_from_dict({"regrasp": {"max_extra_squeeze": 1.0}})
+
+
+@pytest.mark.parametrize("configured", [0.0, 0.35, 0.5])
+def test_regrasp_never_tightens_the_controllers_squeeze_bound(tmp_path, configured):
+    # Off (0) or at least as loose as regrasp.max_squeeze: the second grasp keeps it.
+    world, result = regrasp_with_controller_bound(tmp_path, configured)
+    assert result.success and result.regrasps == 1, result.reason
+    assert not [c for c in world.controller_calls if c[0] == "set_max_squeeze"]
+
+
+def test_regrasp_fails_cleanly_when_the_squeeze_bound_cannot_be_read(tmp_path):
+    world, result = regrasp_with_controller_bound(tmp_path, None)
+    assert not result.success and result.reason.startswith("controller_error"), result.reason
+    assert "max_squeeze" in result.reason
+    assert world.controller_phase == PHASE_IDLE
+    assert len([c for c in world.controller_calls if c[0] == "start"]) == 1
 
 
 def left_behind_world(dissimilarity):
@@ -517,11 +580,17 @@ def test_calibration_refuses_implausible_d(tmp_path):
     assert store.get("lettuce") is None
 
 
-@pytest.mark.parametrize("dissimilarity, reaches_reference", [(30.0, False), (62.0, True)])
-def test_dwell_lasts_until_d_nears_its_reference(tmp_path, dissimilarity, reaches_reference):
+@pytest.mark.parametrize(
+    "dissimilarity, squeeze_limited, reaches_reference",
+    [(30.0, False, False), (62.0, False, True), (30.0, True, True)],
+)
+def test_dwell_lasts_until_d_nears_its_reference_or_the_squeeze_floor(
+    tmp_path, dissimilarity, squeeze_limited, reaches_reference
+):
     world = FakeWorld()
     world.converge_after = 70  # frames: the fake fingers close 1 mm per frame until then
     world.dissimilarity = dissimilarity  # reference 75: 30 is fingers only touching
+    world.squeeze_limited = squeeze_limited  # the law at its max_squeeze floor: no closer
     task, _ = make_task(world, tmp_path, grasp_dwell_max=4.0)
     assert task.run(Goal("lettuce")).success
     phases = dict(task._result.phases)
@@ -610,6 +679,8 @@ def test_config_errors():
         config_from_dict({"pick_pose": {"position": [0.1, float("nan"), 0.2]}})
     with pytest.raises(ConfigError):
         config_from_dict({"min_points": 2})
+    with pytest.raises(ConfigError, match="center_axes"):
+        config_from_dict({"center_axes": "pads"})
     with pytest.raises(ConfigError, match="behind_d_ratio"):
         config_from_dict({"slip": {"behind_d_ratio": 0.5}})
     with pytest.raises(ConfigError, match="regrasp.attempts"):
@@ -734,13 +805,31 @@ def test_slip_watch_needs_the_object_to_shrink_along_both_image_axes():
         config_from_dict({"slip": {"axis_min_share": 0.0}})
 
 
+def test_slip_watch_catches_a_held_object_sliding_across_the_image():
+    # Sliding out along the pads the points run down the image at their size (a croissant in
+    # the lift: 50 rows in 1.2 s); held ones moved at most 0.33 x their RMS spread here.
+    watch = ScalingWatch(config_from_dict({}), lambda: 0.0)
+    visible = np.ones(4, dtype=bool)
+    square = np.array([[0.0, 0.0], [40.0, 0.0], [40.0, 40.0], [0.0, 40.0]])  # RMS spread 28.3
+    watch.update(TrackedFrame(1, 1, square, visible))
+    for seq in range(2, 12):  # 0.35 x: held
+        watch.update(TrackedFrame(seq, 1, square + [0.0, 10.0], visible))
+    assert watch.last_scaling == pytest.approx(1.0)
+    with pytest.raises(TaskFailure, match="moved 0.71 x their spread") as caught:
+        for seq in range(12, 20):
+            watch.update(TrackedFrame(seq, 1, square + [0.0, 20.0], visible))
+    assert caught.value.reason == "slip_detected" and seq == 15  # the 4th frame beyond 0.5
+    with pytest.raises(ConfigError, match="max_shift"):
+        config_from_dict({"slip": {"max_shift": 0.0}})
+
+
 def test_shipped_task_yaml_is_a_valid_config():
     path = os.path.join(os.path.dirname(__file__), "..", "config", "task.yaml")
     with open(path) as handle:
         params = yaml.safe_load(handle)
     config = config_from_node_params(params)
     assert config.locate_baseline == pytest.approx(params["locate_baseline"])
-    assert config.center_on_object is False
+    assert config.center_on_object is True and config.center_axes == "fingers"
     params["locate_min_parallax"] = 0.0
     with pytest.raises(ConfigError, match="locate_min_parallax"):
         config_from_node_params(params)

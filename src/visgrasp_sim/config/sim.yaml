@@ -1,7 +1,7 @@
 # visgrasp_sim world and node parameters (sim_node loads this into ~ ; keys are overridable).
 physics:
   rigid_timestep: 0.0041666666666666666   # 1/240 s
-  soft_timestep: 0.0020833333333333333    # 1/480 s (1/240 explodes with FEM)
+  soft_timestep: 0.0020833333333333333    # 1/480 s (coarser steps buzz or fail picks: README)
   solver_iterations: 50
   gravity: -9.81
 robot:

@@ -55,6 +55,9 @@ class SlipDetection:
     # Held object (law stopped): scaling per image axis, the least shrunk one counts; an axis
     # whose reference extent is below this share of the other's is left out.
     axis_min_share: float = 0.25
+    # Held object: its points' centroid moved more than this x their RMS spread from where they
+    # were when the law stopped (held objects here moved <= 0.33, sliding ones >= 0.8).
+    max_shift: float = 0.5
 
 
 @dataclass
@@ -84,6 +87,9 @@ class RegraspParams:
     attempts: int = 1  # grasps again after the object slipped in the lift (0: give up at once)
     d_min_factor: float = 1.5  # each new grasp with D_min (the law's reference) this much higher
     max_squeeze: float = 0.0  # controller max_squeeze for grasps after the first; 0 = unchanged
+    # Deformable: grasps after the first close at most this fraction of the width the first one
+    # held beyond it (the controller's w_min, set for them); 0 = no such floor.
+    max_extra_squeeze: float = 0.0
 
 
 @dataclass
@@ -106,6 +112,7 @@ class Workspace:
 
 
 GRASP_METHODS = ("visual", "fixed_width", "force")
+CENTER_AXES = ("fingers", "both")
 
 
 @dataclass
@@ -127,9 +134,12 @@ class TaskConfig:
     tcp_frame: str = "panda_grasptarget"
     approach_height: float = 0.10  # [m] above the pick / place pose
     # From the approach height the hand is moved over the object seen by the wrist camera: the
-    # tracked points are triangulated from two views locate_baseline apart (along world x) and
+    # tracked points are triangulated from two views locate_baseline apart (along the fingers) and
     # the middle of their footprint is used, up to max_center_offset from pick_pose.
     center_on_object: bool = False
+    # fingers: moved only along the finger closing axis, where the located point is within
+    # ~2 mm; both: also along the pads, where it lands 7-16 mm towards the wrist camera.
+    center_axes: str = "fingers"
     max_center_offset: float = 0.04  # [m]
     locate_baseline: float = 0.04  # [m] hand moved between the two views
     locate_min_parallax: float = 0.02  # [rad] rays meeting at less give no depth
@@ -213,6 +223,8 @@ class TaskConfig:
             raise ConfigError("rate_hz and position_tolerance must be positive")
         if self.grasp_method not in GRASP_METHODS:
             raise ConfigError(f"grasp_method must be one of {GRASP_METHODS}")
+        if self.center_axes not in CENTER_AXES:
+            raise ConfigError(f"center_axes must be one of {CENTER_AXES}")
         base = self.baseline
         if not (limits.min_width <= base.fixed_width <= limits.max_width):
             raise ConfigError(f"baseline.fixed_width {base.fixed_width} outside the gripper range")
@@ -230,6 +242,8 @@ class TaskConfig:
             raise ConfigError("slip.behind_d_ratio must be >= 1")
         if not (0 < self.slip.axis_min_share <= 1):
             raise ConfigError("slip.axis_min_share must be in (0, 1]")
+        if not (math.isfinite(self.slip.max_shift) and self.slip.max_shift > 0):
+            raise ConfigError("slip.max_shift must be > 0")
         if not (math.isfinite(self.default_d_min) and self.default_d_min > 0):
             raise ConfigError("default_d_min must be positive")
         box = self.workspace
@@ -251,6 +265,9 @@ class TaskConfig:
         # The controller's dynamic_reconfigure range of max_squeeze.
         if not (math.isfinite(regrasp.max_squeeze) and 0.0 <= regrasp.max_squeeze <= 0.9):
             raise ConfigError(f"regrasp.max_squeeze must be in [0, 0.9], got {regrasp.max_squeeze}")
+        extra = regrasp.max_extra_squeeze
+        if not (math.isfinite(extra) and 0.0 <= extra <= 0.9):
+            raise ConfigError(f"regrasp.max_extra_squeeze must be in [0, 0.9], got {extra}")
         cal = self.calibration
         if cal.window < 2 or not cal.max_relative_spread > 0:
             raise ConfigError("calibration window >= 2 and max_relative_spread > 0 required")

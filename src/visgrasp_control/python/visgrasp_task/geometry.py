@@ -72,6 +72,15 @@ def yaw_of(orientation) -> float:
     return math.atan2(rotation[1, 0], rotation[0, 0])
 
 
+def finger_axis_on_table(hand_orientation) -> np.ndarray:
+    """Unit world xy direction of the Franka Hand's finger axis (the hand's y axis)."""
+    axis = quaternion_to_matrix(hand_orientation)[:2, 1]
+    norm = float(np.linalg.norm(axis))
+    if norm < 1e-6:
+        raise ValueError("the finger axis is vertical: no closing direction on the table")
+    return axis / norm
+
+
 def turned_about_vertical(orientation, yaw: float) -> np.ndarray:
     """The orientation rotated by yaw [rad] about the world z axis."""
     turn = rpy_to_matrix(0.0, 0.0, yaw)

@@ -297,23 +297,27 @@ class RosTaskIO:
     def controller_reset(self) -> tuple[bool, str]:
         return self._trigger("controller_reset")
 
+    def _reconfigure_client(self):
+        if self._reconfigure is None:
+            self._reconfigure = dynamic_reconfigure.client.Client(
+                self.controller_name, timeout=self.service_timeout
+            )
+        return self._reconfigure
+
     def controller_set_param(self, name: str, value: float | None) -> tuple[bool, str]:
         # Through the controller's dynamic_reconfigure server, which applies it mid-grasp.
         try:
-            if self._reconfigure is None:
-                self._reconfigure = dynamic_reconfigure.client.Client(
-                    self.controller_name, timeout=self.service_timeout
-                )
+            client = self._reconfigure_client()
             if value is None:
                 if name not in self._saved_params:
                     return True, "nothing to restore"
-                self._reconfigure.update_configuration({name: self._saved_params[name]})
+                client.update_configuration({name: self._saved_params[name]})
                 del self._saved_params[name]  # kept for a retry until the restore went through
                 return True, ""
             if name not in self._saved_params:
-                configuration = self._reconfigure.get_configuration(self.service_timeout)
+                configuration = client.get_configuration(self.service_timeout)
                 self._saved_params[name] = float(configuration[name])
-            self._reconfigure.update_configuration({name: float(value)})
+            client.update_configuration({name: float(value)})
             return True, ""
         except (
             rospy.ROSException,
@@ -324,6 +328,16 @@ class RosTaskIO:
         ) as error:
             rospy.logwarn("task: %s dynamic_reconfigure %s: %s", self.controller_name, name, error)
             return False, f"{self.controller_name} dynamic_reconfigure {name}: {error}"
+
+    def controller_get_param(self, name: str) -> float | None:
+        if name in self._saved_params:
+            return self._saved_params[name]  # the configured value, before this task's set
+        try:
+            configuration = self._reconfigure_client().get_configuration(self.service_timeout)
+            return float(configuration[name])
+        except (rospy.ROSException, rospy.ServiceException, KeyError, TypeError) as error:
+            rospy.logwarn("task: %s dynamic_reconfigure %s: %s", self.controller_name, name, error)
+            return None
 
     def _trigger(self, key: str) -> tuple[bool, str]:
         response, error = self._call(key)

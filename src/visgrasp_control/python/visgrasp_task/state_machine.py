@@ -25,6 +25,7 @@ from visgrasp_task.calibration import (
 from visgrasp_task.config import TaskConfig
 from visgrasp_task.geometry import (
     Pose,
+    finger_axis_on_table,
     hand_pose_for_tcp,
     locate_from_two_views,
     straight_line,
@@ -120,6 +121,19 @@ def receding_scaling(reference: np.ndarray, points: np.ndarray, min_share: float
     return float(np.max(now[usable] / base[usable]))
 
 
+def image_shift(reference: np.ndarray, points: np.ndarray) -> float:
+    """How far the centroid of points (N, 2) moved from the reference's, in units of the
+    reference's RMS distance to its centroid. A held object stays put in the wrist camera's
+    image; one sliding out along the pads runs across it. NaN when the reference has no
+    extent."""
+    centre = reference.mean(axis=0)
+    radius = float(np.sqrt(np.mean(np.sum((reference - centre) ** 2, axis=1))))
+    shift = float(np.linalg.norm(points.mean(axis=0) - centre))
+    if not (radius > 1e-6 and math.isfinite(shift)):
+        return float("nan")
+    return shift / radius
+
+
 class FingerWatch:
     """Measured finger widths over time: closed from open, at rest, at the commanded width."""
 
@@ -156,7 +170,8 @@ class FingerWatch:
 
 
 class SlipStreak:
-    """Counts consecutive frames with the scaling factor too low; `frames` in a row is a slip."""
+    """Counts consecutive frames with a slip sign (s_f too low, points moved); `frames` in a row
+    is a slip."""
 
     def __init__(self, frames: int):
         self.frames = frames
@@ -175,8 +190,9 @@ class ScalingWatch:
     """Task-side scaling factor of the tracked points against a reference set (slip watch).
 
     Used after convergence while the law is stopped (width held): a held object keeps its image
-    size, an object slipping out of the fingers recedes from the wrist camera and shrinks along
-    both image axes (see receding_scaling). New frames without a verdict (fewer than min_points
+    size and place, an object slipping out of the fingers recedes from the wrist camera and
+    shrinks along both image axes (see receding_scaling) or slides across the image
+    (image_shift beyond slip.max_shift). New frames without a verdict (fewer than min_points
     of the reference's points visible) for timeouts.tracks_lost, or no new frame for
     timeouts.state_stale, and the object is no longer watched: tracks_lost (a croissant that
     slid out during the lift carried its points off the bottom of the image, and the task went
@@ -221,15 +237,20 @@ class ScalingWatch:
         both = frame.visible & self.reference.visible
         if int(np.sum(both)) < self.config.min_points:
             return  # too few common points: no verdict this frame
-        scaling = receding_scaling(
-            self.reference.pixels[both], frame.pixels[both], self.config.slip.axis_min_share
-        )
-        if not math.isfinite(scaling):
+        reference, points = self.reference.pixels[both], frame.pixels[both]
+        scaling = receding_scaling(reference, points, self.config.slip.axis_min_share)
+        shift = image_shift(reference, points)
+        if not (math.isfinite(scaling) and math.isfinite(shift)):
             return
         self.verdict_time = self.clock()
         self.last_scaling = scaling
-        too_low = scaling < 1.0 - self.config.slip.drop
-        self.low.update(too_low, f"scaling factor of the held object fell to {scaling:.3f}")
+        if scaling < 1.0 - self.config.slip.drop:
+            self.low.update(True, f"scaling factor of the held object fell to {scaling:.3f}")
+        else:
+            self.low.update(
+                shift > self.config.slip.max_shift,
+                f"held object's points moved {shift:.2f} x their spread across the image",
+            )
 
 
 @dataclass
@@ -287,6 +308,11 @@ class TaskInterfaces(Protocol):
     def controller_set_param(self, name: str, value: float | None) -> tuple[bool, str]:
         """Sets one of the controller's configured law parameters (d_min, max_squeeze); None
         restores the value it had before the first call."""
+        ...
+
+    def controller_get_param(self, name: str) -> float | None:
+        """The controller's configured value of that law parameter (before any set); None when
+        it cannot be read."""
         ...
 
     def grasp_state(self) -> GraspSnapshot | None: ...
@@ -530,7 +556,7 @@ class PickAndPlaceTask:
         self._result = TaskResult()
         self._controller_active = self._perception_active = self._moved = False
         self._deadline = self.io.now() + self.config.timeouts.total
-        self._squeeze_bound_set = False
+        self._params_set: set[str] = set()  # controller params to restore at the end
         try:
             self._run(goal)
             self._result.success = True
@@ -541,8 +567,9 @@ class PickAndPlaceTask:
             self._safe_stop(failure)
         finally:
             # Never while the law runs: a higher floor would open the fingers on the object.
-            if self._squeeze_bound_set and not self._controller_active:
-                self.io.controller_set_param("max_squeeze", None)
+            if not self._controller_active:
+                for name in sorted(self._params_set):
+                    self.io.controller_set_param(name, None)
         self._enter("done" if self._result.success else "failed")
         return self._result
 
@@ -647,9 +674,11 @@ class PickAndPlaceTask:
                     raise
                 slipped = str(failure)
             # Slipped while lifting off: let go, back down and grasp again, firmer.
+            held = self._result.final_width  # where the slipping grasp had converged
             self._release_for_regrasp(pick)
             d_min *= config.regrasp.d_min_factor
             self._set_regrasp_squeeze_bound()
+            self._set_regrasp_width_floor(mode, held)
             self._result.regrasps += 1
             self._result.d_min = d_min
             self._result.reason_detail = f"grasped again after: {slipped}"
@@ -688,15 +717,43 @@ class PickAndPlaceTask:
 
     def _set_regrasp_squeeze_bound(self) -> None:
         """A first grasp held at the squeeze floor may have been too gentle to lift the object
-        (a croissant needs ~30 % of its width): later grasps use regrasp.max_squeeze. Set while
-        the law is stopped; restored when the task ends."""
+        (a croissant needs ~30 % of its width): later grasps use regrasp.max_squeeze where that
+        is looser than the controller's own bound. Set while the law is stopped; restored when
+        the task ends."""
         bound = self.config.regrasp.max_squeeze
-        if bound <= 0 or self._squeeze_bound_set:
+        if bound <= 0 or "max_squeeze" in self._params_set:
             return
-        self._squeeze_bound_set = True  # restore even if the reply to the set was lost
-        ok, message = self.io.controller_set_param("max_squeeze", bound)
+        configured = self._controller_param("max_squeeze")
+        if configured <= 0 or configured >= bound:
+            return  # unbounded (0) or already as loose: a later grasp never gets a tighter floor
+        self._set_controller_param("max_squeeze", bound)
+
+    def _set_regrasp_width_floor(self, mode: int, held: float) -> None:
+        """Deformable: a later grasp closes at most regrasp.max_extra_squeeze of the width the
+        first one held beyond it. Its contact, seen when D passes the raised D_min, can come
+        late (a croissant's D barely rises), and the squeeze bound relative to it let one held
+        at 47 mm be closed to 23 mm. Through the controller's w_min, restored at the end."""
+        extra = self.config.regrasp.max_extra_squeeze
+        if extra <= 0 or mode != MODE_DEFORMABLE or not math.isfinite(held):
+            return
+        if "w_min" in self._params_set:
+            return  # set by an earlier attempt: from the first grasp's width
+        floor = held * (1.0 - extra)
+        if floor > self._controller_param("w_min"):
+            self._set_controller_param("w_min", floor)
+
+    def _controller_param(self, name: str) -> float:
+        value = self.io.controller_get_param(name)
+        if value is None or not math.isfinite(value):
+            raise TaskFailure(R_CONTROLLER, f"could not read the controller's {name}")
+        return value
+
+    def _set_controller_param(self, name: str, value: float) -> None:
+        """Set while the law is stopped; restored when the goal ends."""
+        self._params_set.add(name)  # restore even if the reply to the set was lost
+        ok, message = self.io.controller_set_param(name, value)
         if not ok:
-            raise TaskFailure(R_CONTROLLER, f"could not set max_squeeze: {message}")
+            raise TaskFailure(R_CONTROLLER, f"could not set {name}: {message}")
 
     def _release_for_regrasp(self, pick: Pose) -> None:
         """After a slip in the lift: law and tracking stopped, fingers opened where the hand is
@@ -714,9 +771,15 @@ class PickAndPlaceTask:
     def _locate_object(self, prompt: str, footprint: Pose, approach: Pose) -> Pose:
         """Footprint under the object the wrist camera sees from the approach height: the tracked
         points are triangulated from two views, the second after moving the hand
-        locate_baseline along world x. Tracking is stopped again (the grasp detects afresh)."""
+        locate_baseline along the finger axis (the object's image then moves across the pads'
+        direction, in which the wrist camera sits beside them). Tracking is stopped again (the
+        grasp detects afresh)."""
         config, io = self.config, self.io
         self._enter("locate")
+        try:
+            fingers = finger_axis_on_table(self._orientation)
+        except ValueError as error:
+            raise TaskFailure(R_BAD_GOAL, f"cannot locate the object: {error}") from error
         before_seq = self._points_seq()
         ok, message, _ = io.perception_start(prompt, config.timeouts.perception_start)
         if not ok:
@@ -724,7 +787,8 @@ class PickAndPlaceTask:
         self._perception_active = True
         try:
             first, first_camera = self._located_view(before_seq)
-            self._move(approach.translated(dx=config.locate_baseline), config.speeds.approach)
+            dx, dy = config.locate_baseline * fingers
+            self._move(approach.translated(dx=float(dx), dy=float(dy)), config.speeds.approach)
             self._hold_for(config.dwell_settle, lambda _state: None)  # the camera at rest
             second, second_camera = self._located_view(self._points_seq())
         finally:
@@ -755,6 +819,8 @@ class PickAndPlaceTask:
                 f"object seen {distance * 1000:.0f} mm from the pick pose "
                 f"(max_center_offset {config.max_center_offset * 1000:.0f} mm)",
             )
+        if config.center_axes == "fingers":
+            offset = float(np.dot(offset, fingers)) * fingers
         return footprint.translated(dx=float(offset[0]), dy=float(offset[1]))
 
     def _points_seq(self) -> int:
@@ -851,8 +917,9 @@ class PickAndPlaceTask:
         self, monitor: GraspMonitor, fingers: FingerWatch | None = None, near_reference=True
     ) -> Monitor:
         """Monitor that ends once the fingers have closed from open and stopped, by default with
-        D near its reference (the object squeezed before the lift; a hand resting between slow
-        commands or fingers only touching the object do not end it)."""
+        D near its reference or the law held at its squeeze floor (the object squeezed before
+        the lift, as far as the law may; a hand resting between slow commands or fingers only
+        touching the object do not end it)."""
         config = self.config
         fingers = fingers or FingerWatch(config)
 
@@ -860,8 +927,8 @@ class PickAndPlaceTask:
             if not monitor.check_health(state) or not fingers.update(self.io.now(), state):
                 return None
             reference = state.reference_dissimilarity
-            dwell = config.dwell_reference * reference
-            if near_reference and not (reference > 0 and state.dissimilarity >= dwell):
+            near = reference > 0 and state.dissimilarity >= config.dwell_reference * reference
+            if near_reference and not (near or state.squeeze_limited):
                 return None
             return MONITOR_DONE if fingers.still() else None
 

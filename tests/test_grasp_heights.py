@@ -14,17 +14,17 @@ TASK = os.path.join(ROOT, "src", "visgrasp_control", "config", "task.yaml")
 BENCH = os.path.join(ROOT, "tests", "bench", "grasp_benchmark.py")
 
 
-def benchmark_size_jitter():
+def benchmark_jitter() -> dict:
     spec = importlib.util.spec_from_file_location("grasp_benchmark", BENCH)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return module.JITTER["size_jitter"]
+    return module.JITTER
 
 
 def test_objects_grasped_above_their_middle_clear_the_palm_at_the_benchmark_size_jitter():
     # A round object is held at or below its middle, where the palm is at or near its top by
     # geometry (lettuce: pads at 0.025 m, palm at its 0.06 m top): see the next test.
-    size_jitter = benchmark_size_jitter()
+    size_jitter = benchmark_jitter()["size_jitter"]
     with open(TASK) as handle:
         heights = yaml.safe_load(handle)["grasp_heights"]
     objects = catalogue.load_catalogue()
@@ -40,13 +40,14 @@ def test_objects_grasped_above_their_middle_clear_the_palm_at_the_benchmark_size
 def tallest_stiffest_seed(objects, name, jitter):
     """A seed near the jitter's largest size and stiffness: the least sag under its own weight."""
     nominal = objects.get(name)
-    return next(
-        seed
-        for seed in range(2000)
-        if objects.get(name, seed, jitter).height > (1 + 0.9 * jitter.size) * nominal.height
-        and objects.get(name, seed, jitter).youngs_modulus
-        > (1 + 0.75 * jitter.stiffness) * nominal.youngs_modulus
-    )
+    for seed in range(2000):
+        spec = objects.get(name, seed, jitter)
+        if (
+            spec.height > (1 + 0.9 * jitter.size) * nominal.height
+            and spec.youngs_modulus > (1 + 0.75 * jitter.stiffness) * nominal.youngs_modulus
+        ):
+            return seed
+    raise AssertionError(f"no seed below 2000 near the largest, stiffest {name}")
 
 
 @pytest.mark.parametrize("name", ["lettuce", "mozzarella"])
@@ -55,7 +56,8 @@ def test_round_soft_objects_sag_clear_of_the_palm_at_their_grasp_height(name):
     # 5 % taller one; settled on the table, the balls' own weight lowers their tops by ~5-6 mm.
     with open(TASK) as handle:
         pads_height = yaml.safe_load(handle)["grasp_heights"][name]
-    jitter = catalogue.Jitter(size=benchmark_size_jitter(), stiffness=0.2)
+    bench = benchmark_jitter()
+    jitter = catalogue.Jitter(size=bench["size_jitter"], stiffness=bench["stiffness_jitter"])
     with world.World(camera_config={"width": 160, "height": 120, "rate": 30.0}) as sim:
         seed = tallest_stiffest_seed(sim.catalogue, name, jitter)
         sim.reset(name, seed, jitter)

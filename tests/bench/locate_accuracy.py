@@ -4,9 +4,10 @@
 
 Each case (object:seed:pose_jitter) resets the Bullet world, puts the hand at the task's approach
 pose above the pick pose, starts the offline perception (sim_gt box, GrabCut, LK), moves the hand
-locate_baseline along world x as the task does, and locates the object with the task's
-locate_from_two_views. Prints the error of the located point against the object's true axis,
-along the finger closing axis (world x) and along the pads (world y). Figures only, never fails.
+locate_baseline along the finger axis as the task does (world x: the hand is not turned), and
+locates the object with the task's locate_from_two_views. Prints the error of the located point
+against the object's true axis, along the finger closing axis (world x) and along the pads
+(world y). Figures only, never fails.
 """
 
 from __future__ import annotations

@@ -308,6 +308,8 @@ ControlOutput WidthController::process(double stamp, const PointView& points) {
       squeeze_limited = law_width_ <= floor;
       law_width_ = std::max(law_width_, floor);
     }
+    // After contact w_min is a squeeze floor too (the task raises it for a second grasp).
+    if (contact_seen_ && law_width_ <= params_.w_min) squeeze_limited = true;
     law_width_ = clampWidth(params_, law_width_);
   } else {
     law_width_ = rigidWidth(params_, sf);

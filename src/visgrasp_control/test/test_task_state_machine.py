@@ -224,7 +224,7 @@ def test_centring_off_grasps_at_the_pick_pose(tmp_path):
     world = FakeWorld()
     world.object_points = ring([0.52, -0.01], 0.015, 0.05)
     world.camera_known = False
-    task, _ = make_task(world, tmp_path)  # center_on_object is off by default
+    task, _ = make_task(world, tmp_path)  # TaskConfig's default: off (task.yaml turns it on)
     result = task.run(Goal("lettuce"))
     assert result.success, result.reason
     grasp = min(world.commands, key=lambda c: c.position[2])
@@ -366,6 +366,16 @@ def test_regrasp_closes_at_most_max_extra_squeeze_beyond_the_first_grasp(tmp_pat
     assert result.regrasps == 1 and not [c for c in world.controller_calls if c[0] == "set_w_min"]
     world, result = regrasp_with_controller_bound(tmp_path, 0.25, max_extra_squeeze=0.9)
     assert result.regrasps == 1 and not [c for c in world.controller_calls if c[0] == "set_w_min"]
+    # Grasps that slipped before they converged (left behind in the slow lift, the fingers
+    # then opened to 80 mm) held no width: no floor from them.
+    world = FakeWorld()
+    world.converge_after = None
+    world.squeeze_limited = True
+    world.slip_after_z = HAND_Z + 0.006  # just past min_converge_lift: never held
+    task, _ = make_task(world, tmp_path, regrasp={"attempts": 2, "max_extra_squeeze": 0.15})
+    result = task.run(Goal("lettuce"))
+    assert result.regrasps == 2 and "stayed behind" in result.reason, result.reason
+    assert not [c for c in world.controller_calls if c[0] == "set_w_min"]
     with pytest.raises(ConfigError, match="max_extra_squeeze"):
         config_from_dict({"regrasp": {"max_extra_squeeze": 1.0}})
 

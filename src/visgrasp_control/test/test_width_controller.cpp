@@ -347,7 +347,20 @@ TEST(Controller, MaxSqueezeHoldsTheLawAboveAFractionOfTheContactWidth) {
   stamp = 0.1;
   for (int i = 0; i < 500; ++i) out = paper.process(stamp += 0.1, view(receding));
   EXPECT_NEAR(out.width, off.w_min, 1e-12);
-  EXPECT_FALSE(out.squeeze_limited);
+  EXPECT_TRUE(out.squeeze_limited);  // w_min after contact: the law can close no further
+  EXPECT_TRUE(out.converged);
+  vc::LawParams raised = off;  // a second grasp's floor: w_min above the paper's 10 mm
+  raised.w_min = 0.05;
+  vc::WidthController second(raised);
+  second.process(0.0, view(scaledSquare(1.0)));
+  out = second.process(0.1, view(scaledSquare(1.0)));
+  EXPECT_FALSE(out.squeeze_limited);  // no contact yet
+  second.setMeasuredWidth(0.06);
+  second.process(0.2, view(squashed));
+  stamp = 0.2;
+  for (int i = 0; i < 500; ++i) out = second.process(stamp += 0.1, view(receding));
+  EXPECT_NEAR(out.width, 0.05, 1e-12);
+  EXPECT_TRUE(out.squeeze_limited);
 }
 
 TEST(Controller, ReleaseMarginLimitsCommandAboveMeasuredWidth) {

@@ -19,7 +19,8 @@ float64 dissimilarity
 float64 reference_dissimilarity
 float64 scaling_factor
 
-# Deformable law held at its max_squeeze floor (never below a fraction of the contact width).
+# Deformable law held at its max_squeeze floor (never below a fraction of the contact width)
+# or, after contact, at w_min.
 bool squeeze_limited
 
 # Gripper opening in metres.

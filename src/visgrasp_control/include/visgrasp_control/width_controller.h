@@ -73,7 +73,8 @@ struct ControlOutput {
   double width = 0.0;  // commanded width; on error the previous one
   int used_points = 0;
   bool converged = false;
-  bool squeeze_limited = false;  // deformable law held at the max_squeeze floor this frame
+  bool squeeze_limited = false;  // deformable law held at a floor (max_squeeze, or w_min after
+                                 // contact) this frame
 };
 
 // One grasp: the first valid frame sets G0, every later frame runs the selected law.
@@ -102,7 +103,7 @@ class WidthController {
 
  private:
   // reopen_capped / squeeze_limited: this frame the law wanted to open past max_reopen / close
-  // past the max_squeeze floor.
+  // past the max_squeeze floor or, after contact, w_min.
   bool updateConvergence(double scaling_factor, double dissimilarity, double d_ref,
                          bool reopen_capped, bool squeeze_limited);
 

@@ -121,17 +121,21 @@ def receding_scaling(reference: np.ndarray, points: np.ndarray, min_share: float
     return float(np.max(now[usable] / base[usable]))
 
 
-def image_shift(reference: np.ndarray, points: np.ndarray) -> float:
-    """How far the centroid of points (N, 2) moved from the reference's, in units of the
-    reference's RMS distance to its centroid. A held object stays put in the wrist camera's
-    image; one sliding out along the pads runs across it. NaN when the reference has no
-    extent."""
-    centre = reference.mean(axis=0)
-    radius = float(np.sqrt(np.mean(np.sum((reference - centre) ** 2, axis=1))))
-    shift = float(np.linalg.norm(points.mean(axis=0) - centre))
-    if not (radius > 1e-6 and math.isfinite(shift)):
+def rms_spread(points: np.ndarray) -> float:
+    """RMS distance of points (N, 2) to their centroid."""
+    return float(np.sqrt(np.mean(np.sum((points - points.mean(axis=0)) ** 2, axis=1))))
+
+
+def image_shift(reference: np.ndarray, points: np.ndarray, spread: float) -> float:
+    """How far the centroid of points (N, 2) moved from that of the same points in the
+    reference, in units of `spread` (the whole reference set's rms_spread, so that a few
+    close points left by the tracker do not magnify noise). A held object stays put in the
+    wrist camera's image; one sliding out along the pads runs across it. NaN without a
+    spread."""
+    shift = float(np.linalg.norm(points.mean(axis=0) - reference.mean(axis=0)))
+    if not (spread > 1e-6 and math.isfinite(shift)):
         return float("nan")
-    return shift / radius
+    return shift / spread
 
 
 class FingerWatch:
@@ -239,7 +243,8 @@ class ScalingWatch:
             return  # too few common points: no verdict this frame
         reference, points = self.reference.pixels[both], frame.pixels[both]
         scaling = receding_scaling(reference, points, self.config.slip.axis_min_share)
-        shift = image_shift(reference, points)
+        spread = rms_spread(self.reference.pixels[self.reference.visible])
+        shift = image_shift(reference, points, spread)
         if not (math.isfinite(scaling) and math.isfinite(shift)):
             return
         self.verdict_time = self.clock()
@@ -663,9 +668,11 @@ class PickAndPlaceTask:
 
         d_min = d_choice.d_min
         while True:
+            converged_width = float("nan")  # stays NaN when this grasp slips before converging
             monitor = self._start_grasp(goal.prompt, mode, object_text, d_min)
             try:
                 self._grasp_while_lifting(mode, pick, monitor)
+                converged_width = self._result.final_width
                 slip_monitor = self._slip_monitor(monitor)
                 self._lift(pick, slip_monitor)
                 break
@@ -674,11 +681,10 @@ class PickAndPlaceTask:
                     raise
                 slipped = str(failure)
             # Slipped while lifting off: let go, back down and grasp again, firmer.
-            held = self._result.final_width  # where the slipping grasp had converged
             self._release_for_regrasp(pick)
             d_min *= config.regrasp.d_min_factor
             self._set_regrasp_squeeze_bound()
-            self._set_regrasp_width_floor(mode, held)
+            self._set_regrasp_width_floor(mode, converged_width)
             self._result.regrasps += 1
             self._result.d_min = d_min
             self._result.reason_detail = f"grasped again after: {slipped}"
@@ -730,14 +736,15 @@ class PickAndPlaceTask:
 
     def _set_regrasp_width_floor(self, mode: int, held: float) -> None:
         """Deformable: a later grasp closes at most regrasp.max_extra_squeeze of the width the
-        first one held beyond it. Its contact, seen when D passes the raised D_min, can come
+        first converged one held (`held`; NaN when the grasp slipped before converging) beyond
+        it. Its contact, seen when D passes the raised D_min, can come
         late (a croissant's D barely rises), and the squeeze bound relative to it let one held
         at 47 mm be closed to 23 mm. Through the controller's w_min, restored at the end."""
         extra = self.config.regrasp.max_extra_squeeze
         if extra <= 0 or mode != MODE_DEFORMABLE or not math.isfinite(held):
             return
         if "w_min" in self._params_set:
-            return  # set by an earlier attempt: from the first grasp's width
+            return  # set after an earlier attempt: from the first grasp that converged
         floor = held * (1.0 - extra)
         if floor > self._controller_param("w_min"):
             self._set_controller_param("w_min", floor)

@@ -207,6 +207,7 @@ class ScalingWatch:
         self.config = config
         self.clock = clock
         self.reference: TrackedFrame | None = None
+        self.reference_spread = float("nan")  # rms_spread of the reference's visible points
         self.last_seq = -1
         self.low = SlipStreak(config.slip.frames)
         self.last_scaling = float("nan")
@@ -234,6 +235,7 @@ class ScalingWatch:
         if self.reference is None or frame.epoch != self.reference.epoch:
             if int(np.sum(frame.visible)) >= self.config.min_points:
                 self.reference = frame
+                self.reference_spread = rms_spread(frame.pixels[frame.visible])
                 self.verdict_time = self.clock()
             return
         if frame.visible.shape != self.reference.visible.shape:
@@ -243,8 +245,7 @@ class ScalingWatch:
             return  # too few common points: no verdict this frame
         reference, points = self.reference.pixels[both], frame.pixels[both]
         scaling = receding_scaling(reference, points, self.config.slip.axis_min_share)
-        spread = rms_spread(self.reference.pixels[self.reference.visible])
-        shift = image_shift(reference, points, spread)
+        shift = image_shift(reference, points, self.reference_spread)
         if not (math.isfinite(scaling) and math.isfinite(shift)):
             return
         self.verdict_time = self.clock()

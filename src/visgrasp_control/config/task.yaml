@@ -44,7 +44,8 @@ center_on_object: true                    # hand moved over the object seen from
 center_axes: fingers                      # fingers: only along the finger closing axis, where the
                                           # located point is within ~2 mm; both: also along the
                                           # pads (7-16 mm off towards the wrist camera)
-max_center_offset: 0.04                   # [m] farther from pick_pose: object_not_detected
+max_center_offset: 0.04                   # [m] object seen farther from pick_pose (either mode,
+                                          # both axes): object_not_detected
 locate_baseline: 0.04                     # [m] hand moved along the finger axis between the views
 locate_min_parallax: 0.02                 # [rad] rays meeting at less give no depth
 grasp_lift_max: 0.04

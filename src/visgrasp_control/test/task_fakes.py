@@ -60,9 +60,10 @@ class FakeWorld:
         self.squeeze_limited = False  # reported by the fake controller in every state
         self.dissimilarity = 62.0  # >= 0.8 x the reference 75: the dwell ends on settling
         self.closed_width = 0.02
-        self.configured_d_min = 10.0
-        self.configured_max_squeeze: float | None = 0.25  # None: cannot be read
-        self.configured_w_min = 0.01
+        # The controller's law parameters (dynamic_reconfigure); None: cannot be read.
+        self.params: dict[str, float | None] = {"d_min": 10.0, "max_squeeze": 0.25, "w_min": 0.01}
+        self.saved_params: dict[str, float | None] = {}  # before the task's first set
+        self.param_restores_fail = False  # controller_set_param(name, None) fails
         # Controller state.
         self.controller_phase = PHASE_IDLE
         self.controller_mode = 0
@@ -149,17 +150,20 @@ class FakeWorld:
         return True, ""
 
     def controller_set_param(self, name, value):
+        # As ros_io: None restores the value saved at the first set, kept until that succeeds.
         self.controller_calls.append((f"set_{name}", value))
-        if name == "d_min" and value is not None:
-            self.configured_d_min = value
+        if value is None and self.param_restores_fail:
+            return False, "dynamic_reconfigure timed out"
+        if value is None:
+            if name in self.saved_params:
+                self.params[name] = self.saved_params.pop(name)
+            return True, ""
+        self.saved_params.setdefault(name, self.params[name])
+        self.params[name] = value
         return True, ""
 
     def controller_get_param(self, name):
-        return {
-            "d_min": self.configured_d_min,
-            "max_squeeze": self.configured_max_squeeze,
-            "w_min": self.configured_w_min,
-        }[name]
+        return self.saved_params.get(name, self.params[name])
 
     def grasp_state(self):
         return self.state

@@ -15,8 +15,8 @@ from visgrasp_task.state_machine import (
     MODE_RIGID,
     PHASE_IDLE,
     Goal,
+    HeldObjectWatch,
     PickAndPlaceTask,
-    ScalingWatch,
     StiffnessEstimate,
     TaskFailure,
     TrackedFrame,
@@ -325,7 +325,7 @@ def regrasp_with_controller_bound(tmp_path, configured, mode=None, **regrasp):
     world = FakeWorld()
     world.slip_after_z = 0.17
     world.holds_from_d_min = 14.0
-    world.configured_max_squeeze = configured
+    world.params["max_squeeze"] = configured
     regrasp = {"attempts": 1, "max_squeeze": 0.35, **regrasp}
     task, _ = make_task(world, tmp_path, regrasp=regrasp)
     goal = Goal("lettuce") if mode is None else Goal("lettuce", mode_override=mode)
@@ -394,6 +394,29 @@ def test_regrasp_fails_cleanly_when_the_squeeze_bound_cannot_be_read(tmp_path):
     assert "max_squeeze" in result.reason
     assert world.controller_phase == PHASE_IDLE
     assert len([c for c in world.controller_calls if c[0] == "start"]) == 1
+
+
+def test_a_failed_parameter_restore_is_retried_before_the_next_goal_moves(tmp_path):
+    world = FakeWorld()
+    world.slip_after_z = 0.17
+    world.holds_from_d_min = 14.0
+    task, _ = make_task(world, tmp_path, regrasp={"attempts": 1, "max_squeeze": 0.35})
+    world.param_restores_fail = True
+    assert task.run(Goal("lettuce")).success
+    assert world.params["max_squeeze"] == 0.35  # left loosened by the lost restore
+    # Still failing: the next goal ends before the arm or the gripper moves.
+    commands, gripper_calls = len(world.commands), len(world.gripper_calls)
+    result = task.run(Goal("lettuce"))
+    assert not result.success and result.reason.startswith("controller_error"), result.reason
+    assert "max_squeeze" in result.reason
+    assert (len(world.commands), len(world.gripper_calls)) == (commands, gripper_calls)
+    # Once the controller answers again, the goal restores it first and runs.
+    world.param_restores_fail = False
+    world.slip_after_z = None
+    calls = len(world.controller_calls)
+    assert task.run(Goal("lettuce")).success
+    assert world.params["max_squeeze"] == 0.25
+    assert world.controller_calls[calls + 1] == ("set_max_squeeze", None)  # after the reset
 
 
 def left_behind_world(dissimilarity):
@@ -746,7 +769,7 @@ def test_baseline_cannot_calibrate(tmp_path):
 
 
 def test_slip_watch_skips_frames_with_another_point_count():
-    watch = ScalingWatch(config_from_dict({}), lambda: 0.0)
+    watch = HeldObjectWatch(config_from_dict({}), lambda: 0.0)
     square = np.array([[0.0, 0.0], [40.0, 0.0], [40.0, 40.0], [0.0, 40.0]])
     watch.update(TrackedFrame(1, 1, square, np.ones(4, dtype=bool)))
     watch.update(TrackedFrame(2, 1, square[:3] * 0.5, np.ones(3, dtype=bool)))  # malformed
@@ -757,7 +780,7 @@ def test_slip_watch_skips_frames_with_another_point_count():
 
 def test_slip_watch_reports_a_held_object_it_can_no_longer_see():
     now = [0.0]
-    watch = ScalingWatch(config_from_dict({}), lambda: now[0])  # tracks_lost after 0.5 s
+    watch = HeldObjectWatch(config_from_dict({}), lambda: now[0])  # tracks_lost after 0.5 s
     visible = np.ones(4, dtype=bool)
     square = np.array([[0.0, 0.0], [40.0, 0.0], [40.0, 40.0], [0.0, 40.0]])
     for seq in range(1, 30):  # one second of good frames
@@ -770,7 +793,7 @@ def test_slip_watch_reports_a_held_object_it_can_no_longer_see():
             watch.update(TrackedFrame(seq, 1, square, few))
     assert now[0] - 29 / 30 == pytest.approx(0.5, abs=0.04)
     # No new frame at all (perception stopped publishing): after timeouts.state_stale (1 s).
-    watch = ScalingWatch(config_from_dict({}), lambda: now[0])
+    watch = HeldObjectWatch(config_from_dict({}), lambda: now[0])
     watch.update(TrackedFrame(1, 1, square, visible))
     now[0] += 0.9  # a gap longer than tracks_lost is not yet a loss
     watch.update(TrackedFrame(1, 1, square, visible))
@@ -791,7 +814,7 @@ def test_points_lost_in_the_lift_end_the_goal_holding_the_object(tmp_path):
 
 
 def test_slip_watch_needs_the_object_to_shrink_along_both_image_axes():
-    watch = ScalingWatch(config_from_dict({}), lambda: 0.0)
+    watch = HeldObjectWatch(config_from_dict({}), lambda: 0.0)
     visible = np.ones(4, dtype=bool)
     square = np.array([[0.0, 0.0], [40.0, 0.0], [40.0, 40.0], [0.0, 40.0]])
     watch.update(TrackedFrame(1, 1, square, visible))
@@ -804,7 +827,7 @@ def test_slip_watch_needs_the_object_to_shrink_along_both_image_axes():
         for seq in range(12, 20):
             watch.update(TrackedFrame(seq, 1, square * [0.85, 0.8], visible))
     # Points nearly on a line: the thin axis is left out, the long one decides.
-    watch = ScalingWatch(config_from_dict({}), lambda: 0.0)
+    watch = HeldObjectWatch(config_from_dict({}), lambda: 0.0)
     line = np.array([[0.0, 0.0], [40.0, 1.0], [80.0, 0.0], [120.0, 1.0]])
     watch.update(TrackedFrame(1, 1, line, visible))
     watch.update(TrackedFrame(2, 1, line * [0.9, 3.0], visible))
@@ -818,7 +841,7 @@ def test_slip_watch_needs_the_object_to_shrink_along_both_image_axes():
 def test_slip_watch_catches_a_held_object_sliding_across_the_image():
     # Sliding out along the pads the points run down the image at their size (a croissant in
     # the lift: 50 rows in 1.2 s); held ones moved at most 0.33 x their RMS spread here.
-    watch = ScalingWatch(config_from_dict({}), lambda: 0.0)
+    watch = HeldObjectWatch(config_from_dict({}), lambda: 0.0)
     visible = np.ones(4, dtype=bool)
     square = np.array([[0.0, 0.0], [40.0, 0.0], [40.0, 40.0], [0.0, 40.0]])  # RMS spread 28.3
     watch.update(TrackedFrame(1, 1, square, visible))

@@ -135,7 +135,8 @@ class TaskConfig:
     approach_height: float = 0.10  # [m] above the pick / place pose
     # From the approach height the hand is moved over the object seen by the wrist camera: the
     # tracked points are triangulated from two views locate_baseline apart (along the fingers) and
-    # the middle of their footprint is used, up to max_center_offset from pick_pose.
+    # the middle of their footprint is used. An object seen farther than max_center_offset from
+    # pick_pose (along both axes, whatever center_axes) is refused.
     center_on_object: bool = False
     # fingers: moved only along the finger closing axis, where the located point is within
     # ~2 mm; both: also along the pads, where it lands 7-16 mm towards the wrist camera.

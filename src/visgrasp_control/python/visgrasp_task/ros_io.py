@@ -311,14 +311,15 @@ class RosTaskIO:
             if value is None:
                 if name not in self._saved_params:
                     return True, "nothing to restore"
-                client.update_configuration({name: self._saved_params[name]})
-                del self._saved_params[name]  # kept for a retry until the restore went through
-                return True, ""
+                applied = self._apply(client, name, self._saved_params[name])
+                if applied is None:
+                    del self._saved_params[name]  # kept for a retry until the restore went through
+                return applied is None, applied or ""
             if name not in self._saved_params:
                 configuration = client.get_configuration(self.service_timeout)
                 self._saved_params[name] = float(configuration[name])
-            client.update_configuration({name: float(value)})
-            return True, ""
+            applied = self._apply(client, name, float(value))
+            return applied is None, applied or ""
         except (
             rospy.ROSException,
             rospy.ServiceException,
@@ -328,6 +329,15 @@ class RosTaskIO:
         ) as error:
             rospy.logwarn("task: %s dynamic_reconfigure %s: %s", self.controller_name, name, error)
             return False, f"{self.controller_name} dynamic_reconfigure {name}: {error}"
+
+    def _apply(self, client, name: str, value: float) -> str | None:
+        # The server clamps a value outside the .cfg range and answers what it applied.
+        applied = float(client.update_configuration({name: value})[name])
+        if math.isclose(applied, value, rel_tol=1e-9, abs_tol=1e-12):
+            return None
+        message = f"{self.controller_name} applied {name} {applied:g}, not {value:g}"
+        rospy.logwarn("task: %s", message)
+        return message
 
     def controller_get_param(self, name: str) -> float | None:
         if name in self._saved_params:

@@ -190,7 +190,7 @@ class SlipStreak:
             raise TaskFailure(R_SLIP, detail, release=False)
 
 
-class ScalingWatch:
+class HeldObjectWatch:
     """Task-side scaling factor of the tracked points against a reference set (slip watch).
 
     Used after convergence while the law is stopped (width held): a held object keeps its image
@@ -466,6 +466,7 @@ class PickAndPlaceTask:
         self._controller_active = False
         self._perception_active = False
         self._moved = False
+        self._params_to_restore: set[str] = set()  # controller params set, kept across goals
         self.tcp_offset = config.tcp_offset
 
     # ----- helpers -----
@@ -562,7 +563,6 @@ class PickAndPlaceTask:
         self._result = TaskResult()
         self._controller_active = self._perception_active = self._moved = False
         self._deadline = self.io.now() + self.config.timeouts.total
-        self._params_set: set[str] = set()  # controller params to restore at the end
         try:
             self._run(goal)
             self._result.success = True
@@ -574,8 +574,7 @@ class PickAndPlaceTask:
         finally:
             # Never while the law runs: a higher floor would open the fingers on the object.
             if not self._controller_active:
-                for name in sorted(self._params_set):
-                    self.io.controller_set_param(name, None)
+                self._restore_controller_params()  # failures are retried at the next goal
         self._enter("done" if self._result.success else "failed")
         return self._result
 
@@ -621,6 +620,12 @@ class PickAndPlaceTask:
 
         self._enter("open")
         io.controller_reset()
+        if unrestored := self._restore_controller_params():
+            raise TaskFailure(
+                R_CONTROLLER,
+                f"could not restore the controller's {', '.join(unrestored)} after the last goal",
+                release=False,
+            )
         self._open_gripper()
         start = self._wait_hand_pose()
         footprint = goal.pick_pose or config.pick_pose
@@ -653,15 +658,13 @@ class PickAndPlaceTask:
         mode, d_choice = self._choose_mode(goal, object_text)
         if goal.calibrate:
             # The trial ramps the controller's configured D_min; 0 = no per-grasp override.
-            ok, message = io.controller_set_param("d_min", config.calibration.start_d_min)
-            if not ok:
-                raise TaskFailure(R_CALIBRATION, f"could not set D_min: {message}")
+            self._set_controller_param("d_min", config.calibration.start_d_min, R_CALIBRATION)
             monitor = self._start_grasp(goal.prompt, mode, object_text, 0.0)
             try:
                 self._calibration_trial(object_text, pick, monitor)
             finally:
                 self._stop_controller(hold=True)
-                io.controller_set_param("d_min", None)
+                self._restore_controller_params()  # the configured D_min for the lift
             slip_monitor = self._slip_monitor(monitor)
             self._lift(pick, slip_monitor)
             self._transport_and_place(footprint, pick, height, slip_monitor)  # put back
@@ -714,7 +717,7 @@ class PickAndPlaceTask:
             return monitor.watch_slip  # the law runs on: its own scaling factor
         # Width held from here on; slip is watched on the tracked points directly.
         self._stop_controller(hold=True)
-        watch = ScalingWatch(self.config, self.io.now)
+        watch = HeldObjectWatch(self.config, self.io.now)
         watch.update(self.io.tracked_points())
 
         def slip_monitor(_state):
@@ -728,7 +731,7 @@ class PickAndPlaceTask:
         is looser than the controller's own bound. Set while the law is stopped; restored when
         the task ends."""
         bound = self.config.regrasp.max_squeeze
-        if bound <= 0 or "max_squeeze" in self._params_set:
+        if bound <= 0 or "max_squeeze" in self._params_to_restore:
             return
         configured = self._controller_param("max_squeeze")
         if configured <= 0 or configured >= bound:
@@ -744,7 +747,7 @@ class PickAndPlaceTask:
         extra = self.config.regrasp.max_extra_squeeze
         if extra <= 0 or mode != MODE_DEFORMABLE or not math.isfinite(held):
             return
-        if "w_min" in self._params_set:
+        if "w_min" in self._params_to_restore:
             return  # set after an earlier attempt: from the first grasp that converged
         floor = held * (1.0 - extra)
         if floor > self._controller_param("w_min"):
@@ -756,12 +759,20 @@ class PickAndPlaceTask:
             raise TaskFailure(R_CONTROLLER, f"could not read the controller's {name}")
         return value
 
-    def _set_controller_param(self, name: str, value: float) -> None:
-        """Set while the law is stopped; restored when the goal ends."""
-        self._params_set.add(name)  # restore even if the reply to the set was lost
+    def _set_controller_param(self, name: str, value: float, reason: str = R_CONTROLLER) -> None:
+        """Restored when the goal ends, or at the start of the next one if that failed."""
+        self._params_to_restore.add(name)  # restore even if the reply to the set was lost
         ok, message = self.io.controller_set_param(name, value)
         if not ok:
-            raise TaskFailure(R_CONTROLLER, f"could not set {name}: {message}")
+            raise TaskFailure(reason, f"could not set {name}: {message}")
+
+    def _restore_controller_params(self) -> list[str]:
+        """Restores the parameters this or an earlier goal set; returns those that failed,
+        which stay pending."""
+        for name in sorted(self._params_to_restore):
+            if self.io.controller_set_param(name, None)[0]:
+                self._params_to_restore.discard(name)
+        return sorted(self._params_to_restore)
 
     def _release_for_regrasp(self, pick: Pose) -> None:
         """After a slip in the lift: law and tracking stopped, fingers opened where the hand is
@@ -1026,9 +1037,7 @@ class PickAndPlaceTask:
             now = io.now()
             if now - last_update >= params.ramp_period:
                 level = params.start_d_min + params.d_min_rate * (now - start_time)
-                ok, message = io.controller_set_param("d_min", level)
-                if not ok:
-                    raise TaskFailure(R_CALIBRATION, f"could not set D_min: {message}")
+                self._set_controller_param("d_min", level, R_CALIBRATION)
                 last_update = now
             if not monitor.check_health(state):
                 return None

@@ -60,3 +60,6 @@ epsilon_inner: 0.005
 epsilon_outer: 0.005
 contact_tolerance: 0.003
 contact_stall_time: 0.3
+contact_near_stall_time: 0.6  # [s] stalled between 2 x contact_stall_band and contact_tolerance
+                              # above the target: the sim's move tolerance is 2 mm, the real
+                              # hand's ~1 mm, so such a move stalls too (a seed-18 bottle slid out)

@@ -273,6 +273,26 @@ class GraspControllerTest(unittest.TestCase):
         self.assertAlmostEqual(last.measured_width, object_width, delta=0.002)
         self.assertAlmostEqual(last.commanded_width, p["w_min"], places=9)
 
+    def test_3b_rigid_contact_just_short_of_the_target_becomes_grasp(self):
+        # The fingers stop 2.5 mm above the move's target: beyond the gripper's move tolerance
+        # (2 mm, the move stalls) but within contact_tolerance (3 mm).
+        p = self.p
+        object_width = 0.05
+        target = object_width - 0.0025
+        sf = p["sf_min"] + (target - p["w_min"]) * (1 - p["sf_min"]) / (p["w_max"] - p["w_min"])
+        self.arm(StartGraspRequest.MODE_RIGID, 0.08, object_width)
+        g0 = pp.grid(4)
+        stamps = self.play([g0] + [pp.receding(g0, sf)] * 120)
+        states = self.frame_states(stamps)
+        self.assertAlmostEqual(states[-1][1].commanded_width, target, places=9)
+        with self.lock:
+            moves, grasps = list(self.moves), list(self.grasps)
+        self.assertEqual(len(grasps), 1, f"contact produced one grasp goal; moves {moves}")
+        t_grasp, grasp = grasps[0]
+        self.assertAlmostEqual(grasp.width, object_width, delta=0.001)
+        t_move = next(r for r, g in moves if abs(g.width - target) < 1e-9)
+        self.assertLess(t_grasp - t_move, 3.5, "grasp came soon, not after the stalled move")
+
     def test_4_aborted_and_timed_out_goals_are_reported(self):
         self.arm(StartGraspRequest.MODE_DEFORMABLE, 0.08, 0.0)
         rospy.set_param(GRIPPER + "/abort_moves", True)

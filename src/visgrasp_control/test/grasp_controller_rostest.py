@@ -24,6 +24,7 @@ from std_srvs.srv import Trigger
 
 from visgrasp_msgs.msg import (
     GraspActionGoal,
+    GraspActionResult,
     GraspState,
     MoveActionGoal,
     StopAction,
@@ -285,6 +286,10 @@ class GraspControllerTest(unittest.TestCase):
         stamps = self.play([g0] + [pp.receding(g0, sf)] * 120)
         states = self.frame_states(stamps)
         self.assertAlmostEqual(states[-1][1].commanded_width, target, places=9)
+        try:  # the grasp's result, before the next test moves the object
+            rospy.wait_for_message(GRIPPER + "/grasp/result", GraspActionResult, 5.0)
+        except rospy.ROSException:
+            pass
         with self.lock:
             moves, grasps = list(self.moves), list(self.grasps)
         self.assertEqual(len(grasps), 1, f"contact produced one grasp goal; moves {moves}")

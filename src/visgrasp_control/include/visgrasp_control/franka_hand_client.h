@@ -20,21 +20,21 @@
 namespace visgrasp_control {
 
 struct FrankaHandOptions {
-  double w_min = 0.0;                  // [m] targets are clamped to [w_min, w_max]
-  double w_max = 0.08;                 // [m]
-  double move_speed = 0.1;             // [m/s]
-  double command_dead_band = 0.0;      // [m] skip a goal closer than this to the last one sent
-  double goal_timeout = 5.0;           // [s] a goal still running after this is cancelled
-  bool rigid_contact_grasp = true;     // rigid mode: switch to a grasp goal at contact
-  double contact_tolerance = 0.003;    // [m] measured width above the move target by more
-  double contact_stall_time = 0.3;     // [s] ... while it stays within contact_stall_band
-  double contact_stall_band = 0.0005;  // [m]
+  double w_min = 0.0;                    // [m] targets are clamped to [w_min, w_max]
+  double w_max = 0.08;                   // [m]
+  double move_speed = 0.1;               // [m/s]
+  double command_dead_band = 0.0;        // [m] skip a goal closer than this to the last one sent
+  double goal_timeout = 5.0;             // [s] a goal still running after this is cancelled
+  bool rigid_contact_grasp = true;       // rigid mode: switch to a grasp goal at contact
+  double contact_tolerance = 0.003;      // [m] measured width above the move target by more
+  double contact_stall_time = 0.3;       // [s] ... while it stays within contact_stall_band
+  double contact_stall_band = 0.0005;    // [m]
   double contact_near_stall_time = 0.6;  // [s] stalled less than contact_tolerance above it
-  double contact_min_goal_age = 1.5;   // [s] stall without prior motion counts only after this
-  double grasp_force = 40.0;           // [N]
-  double grasp_speed = 0.05;           // [m/s]
-  double epsilon_inner = 0.005;        // [m]
-  double epsilon_outer = 0.005;        // [m]
+  double contact_min_goal_age = 1.5;     // [s] stall without prior motion counts only after this
+  double grasp_force = 40.0;             // [N]
+  double grasp_speed = 0.05;             // [m/s]
+  double epsilon_inner = 0.005;          // [m]
+  double epsilon_outer = 0.005;          // [m]
 };
 
 struct HandStatus {

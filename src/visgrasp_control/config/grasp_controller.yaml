@@ -60,8 +60,6 @@ epsilon_inner: 0.005
 epsilon_outer: 0.005
 contact_tolerance: 0.003
 contact_stall_time: 0.3
-rigid_close_overshoot: 0.005  # [m] rigid mode: a closing move aims this far past the law's
-                              # width, so a rigid object stops it clearly beyond
-                              # contact_tolerance and is pressed until the grasp goal (a move
-                              # that ended 2.1 mm short pressed a seed-18 bottle with ~2 N, and
-                              # it slid out while the hand lifted); 0 = off
+contact_near_stall_time: 0.6  # [s] stalled between 2 x contact_stall_band and contact_tolerance
+                              # above the target: the sim's move tolerance is 2 mm, the real
+                              # hand's ~1 mm, so such a move stalls too (a seed-18 bottle slid out)

@@ -221,15 +221,8 @@ void FrankaHandClient::step() {
     status_.grasped = false;
     status_.contact = false;
   }
-  double width = *target;
-  const std::optional<double> measured = measuredWidth();
-  if (rigid && options.rigid_contact_grasp && measured && width < *measured) {
-    // Closing on a rigid object: aim past the law's width, so that the object stops the move
-    // clearly beyond contact_tolerance and the fingers press it until the grasp takes over.
-    width = std::max(width - options.rigid_close_overshoot, options.w_min);
-  }
-  if (have_sent_ && std::abs(width - goal_width_) <= options.command_dead_band) return;
-  sendMove(width, options);
+  if (have_sent_ && std::abs(*target - goal_width_) <= options.command_dead_band) return;
+  sendMove(*target, options);
 }
 
 void FrankaHandClient::checkRunningGoal(const FrankaHandOptions& options, bool rigid) {
@@ -333,9 +326,19 @@ bool FrankaHandClient::stalledAbove(const FrankaHandOptions& options, double tar
   std::lock_guard<std::mutex> lock(mutex_);
   if (samples_.empty()) return false;
   const Sample& latest = samples_.back();
-  if (latest.width <= target + options.contact_tolerance) return false;
-  if ((latest.stamp - goal_sent_).toSec() < options.contact_stall_time) return false;
-  const ros::Time window_start = latest.stamp - ros::Duration(options.contact_stall_time);
+  // Far above the target: stalled for contact_stall_time. Just above it, where the hand's move
+  // tolerance may be smaller than contact_tolerance and the move stalls too: for the longer
+  // contact_near_stall_time (a free move rests there only until its result comes).
+  const double gap = latest.width - target;
+  double stall_time = options.contact_stall_time;
+  if (gap <= options.contact_tolerance) {
+    if (options.contact_near_stall_time <= 0.0 || gap <= 2.0 * options.contact_stall_band) {
+      return false;
+    }
+    stall_time = std::max(stall_time, options.contact_near_stall_time);
+  }
+  if ((latest.stamp - goal_sent_).toSec() < stall_time) return false;
+  const ros::Time window_start = latest.stamp - ros::Duration(stall_time);
   double lo = std::numeric_limits<double>::infinity();
   double hi = -lo;
   int count = 0;

@@ -85,7 +85,6 @@ class GraspControllerTest(unittest.TestCase):
                 "grasp_force",
                 "epsilon_inner",
                 "epsilon_outer",
-                "rigid_close_overshoot",
             )
         }
 
@@ -275,18 +274,16 @@ class GraspControllerTest(unittest.TestCase):
         self.assertAlmostEqual(last.measured_width, object_width, delta=0.002)
         self.assertAlmostEqual(last.commanded_width, p["w_min"], places=9)
 
-    def test_3b_rigid_closing_move_aims_past_the_law_width(self):
-        # The law's width 2.5 mm inside the object: a move there would stop short of it by less
-        # than contact_tolerance (3 mm) and more than the gripper's move tolerance (2 mm), stall,
-        # and press the object with a few newtons. Aimed rigid_close_overshoot past it, the move
-        # stops clearly short and becomes a grasp.
+    def test_3b_rigid_contact_just_short_of_the_target_becomes_grasp(self):
+        # The fingers stop 2.5 mm above the move's target: beyond the gripper's move tolerance
+        # (2 mm, the move stalls) but within contact_tolerance (3 mm).
         p = self.p
         object_width = 0.05
         target = object_width - 0.0025
         sf = p["sf_min"] + (target - p["w_min"]) * (1 - p["sf_min"]) / (p["w_max"] - p["w_min"])
         self.arm(StartGraspRequest.MODE_RIGID, 0.08, object_width)
         g0 = pp.grid(4)
-        stamps = self.play([g0] + [pp.receding(g0, sf)] * 90)
+        stamps = self.play([g0] + [pp.receding(g0, sf)] * 120)
         states = self.frame_states(stamps)
         self.assertAlmostEqual(states[-1][1].commanded_width, target, places=9)
         try:  # the grasp's result, before the next test moves the object
@@ -295,13 +292,11 @@ class GraspControllerTest(unittest.TestCase):
             pass
         with self.lock:
             moves, grasps = list(self.moves), list(self.grasps)
-        closing = [(r, g.width) for r, g in moves if g.width < 0.08]
-        self.assertEqual(len(closing), 1, f"one closing move: {moves}")
-        self.assertAlmostEqual(closing[0][1], target - p["rigid_close_overshoot"], places=9)
         self.assertEqual(len(grasps), 1, f"contact produced one grasp goal; moves {moves}")
         t_grasp, grasp = grasps[0]
         self.assertAlmostEqual(grasp.width, object_width, delta=0.001)
-        self.assertLess(t_grasp - closing[0][0], 3.0, "grasp came soon, not after a long stall")
+        t_move = next(r for r, g in moves if abs(g.width - target) < 1e-9)
+        self.assertLess(t_grasp - t_move, 3.5, "grasp came soon, not after the stalled move")
 
     def test_4_aborted_and_timed_out_goals_are_reported(self):
         self.arm(StartGraspRequest.MODE_DEFORMABLE, 0.08, 0.0)

@@ -29,7 +29,7 @@ struct FrankaHandOptions {
   double contact_tolerance = 0.003;      // [m] measured width above the move target by more
   double contact_stall_time = 0.3;       // [s] ... while it stays within contact_stall_band
   double contact_stall_band = 0.0005;    // [m]
-  double rigid_close_overshoot = 0.005;  // [m] rigid: closing moves aim this far past the target
+  double contact_near_stall_time = 0.6;  // [s] stalled less than contact_tolerance above it
   double contact_min_goal_age = 1.5;     // [s] stall without prior motion counts only after this
   double grasp_force = 40.0;             // [N]
   double grasp_speed = 0.05;             // [m/s]

@@ -260,7 +260,7 @@ FrankaHandOptions GraspControllerNodelet::handOptions(const Config& c) const {
   o.epsilon_outer = c.epsilon_outer;
   o.contact_tolerance = c.contact_tolerance;
   o.contact_stall_time = c.contact_stall_time;
-  o.rigid_close_overshoot = c.rigid_close_overshoot;
+  o.contact_near_stall_time = c.contact_near_stall_time;
   return o;
 }
 

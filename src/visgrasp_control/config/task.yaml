@@ -59,6 +59,10 @@ dwell_settle: 0.6
 dwell_width_tolerance: 0.0008
 dwell_reference: 0.8                      # dwell ends once D >= 0.8 D_ref (squeezed before lifting)
                                           # or the law is held at its max_squeeze floor
+rigid_contact_dwell: 3.0                  # [s] rigid: lift paused once the fingers rest on the
+                                          # object short of the law's width, while the controller
+                                          # grasps (a seed-18 bottle slid out of a lifting hand
+                                          # pressed only by a stalled move)
 min_converge_lift: 0.005                  # CONVERGED counts after this much slow lift
 empty_grasp_width: 0.012                 # closed this far after the grasp: nothing held
 min_points: 3

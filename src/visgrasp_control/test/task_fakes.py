@@ -60,6 +60,7 @@ class FakeWorld:
         self.squeeze_limited = False  # reported by the fake controller in every state
         self.dissimilarity = 62.0  # >= 0.8 x the reference 75: the dwell ends on settling
         self.closed_width = 0.02
+        self.blocked_width: float | None = None  # measured width stops here; the law closes on
         # The controller's law parameters (dynamic_reconfigure); None: cannot be read.
         self.params: dict[str, float | None] = {"d_min": 10.0, "max_squeeze": 0.25, "w_min": 0.01}
         self.saved_params: dict[str, float | None] = {}  # before the task's first set
@@ -221,7 +222,7 @@ class FakeWorld:
             reference_dissimilarity=75.0,
             scaling_factor=scaling,
             commanded_width=self.width,
-            measured_width=self.width,
+            measured_width=max(self.width, self.blocked_width or 0.0),
             status=status,
             fault=fault,
             squeeze_limited=self.squeeze_limited,

@@ -396,6 +396,33 @@ def test_regrasp_fails_cleanly_when_the_squeeze_bound_cannot_be_read(tmp_path):
     assert len([c for c in world.controller_calls if c[0] == "start"]) == 1
 
 
+@pytest.mark.parametrize(("dwell", "blocked"), [(1.5, 0.05), (0.0, 0.05), (1.5, None)])
+def test_rigid_lift_pauses_while_the_fingers_rest_on_the_object(tmp_path, dwell, blocked):
+    world = FakeWorld()
+    world.converge_after = 60  # the rigid law closes 1 mm per frame from 80 mm
+    world.blocked_width = blocked  # the fingers stop on the object there
+    task, _ = make_task(world, tmp_path, rigid_contact_dwell=dwell)
+    arm = []
+    command = world.command_pose
+
+    def logged(pose):
+        arm.append((world.time, pose.position[2]))
+        command(pose)
+
+    world.command_pose = logged
+    result = task.run(Goal("bottle", mode_override=MODE_RIGID))
+    assert result.success, result.reason
+    phases = dict(result.phases)
+    grasp = [(t, z) for t, z in arm if phases["grasp"] <= t <= phases["lift"]]
+    longest_still = max(b[0] - a[0] for a, b in zip(grasp, grasp[1:], strict=False))
+    if dwell and blocked:
+        assert longest_still >= dwell
+        paused_at = max(zip(grasp, grasp[1:], strict=False), key=lambda p: p[1][0] - p[0][0])
+        assert grasp[-1][1] > paused_at[1][1] >= paused_at[0][1]  # lifting again after it
+    else:
+        assert longest_still < 0.1
+
+
 def test_a_failed_parameter_restore_is_retried_before_the_next_goal_moves(tmp_path):
     world = FakeWorld()
     world.slip_after_z = 0.17

@@ -156,6 +156,10 @@ class TaskConfig:
     dwell_settle: float = 0.6  # [s] width steady this long
     dwell_width_tolerance: float = 0.0008  # [m]
     dwell_reference: float = 0.8  # the dwell ends once D >= this x D_ref
+    # Rigid mode: once the fingers rest on the object short of the law's width, the slow lift
+    # pauses this long [s] (0 = off) while the controller turns the stalled move into a grasp
+    # goal (stop, then grasp: ~2.5 s with the Franka Hand's latency).
+    rigid_contact_dwell: float = 0.0
     # CONVERGED only counts once the hand has risen this much in the grasp phase (held = s_f
     # steady while moving up).
     min_converge_lift: float = 0.005
@@ -233,6 +237,10 @@ class TaskConfig:
             raise ConfigError("baseline force and close_speed must be positive, epsilon >= 0")
         if self.min_points < 3:
             raise ConfigError("min_points must be at least 3 (Procrustes needs 3 points)")
+        if not (math.isfinite(self.rigid_contact_dwell) and 0 <= self.rigid_contact_dwell <= 30):
+            raise ConfigError(
+                f"rigid_contact_dwell must be in [0, 30] s, got {self.rigid_contact_dwell}"
+            )
         if not 0 < self.dwell_reference <= 1:
             raise ConfigError(f"dwell_reference must be in (0, 1], got {self.dwell_reference}")
         if self.converged_frames < 1 or self.slip.frames < 1:

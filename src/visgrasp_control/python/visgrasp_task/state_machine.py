@@ -881,12 +881,18 @@ class PickAndPlaceTask:
         grasp_start_z = (io.hand_pose() or self._last_command).position[2]
 
         fingers = FingerWatch(config)
+        contact_pause = mode == MODE_RIGID and config.rigid_contact_dwell > 0
+        pausing = False
 
         def converged_while_lifting(state):
+            nonlocal pausing
             pose = io.hand_pose() or self._last_command
             lifted = pose.position[2] - grasp_start_z >= config.min_converge_lift
             closed = state is not None and fingers.update(io.now(), state)
             monitor.lifting = lifted and closed and mode == MODE_DEFORMABLE
+            if contact_pause and closed and fingers.still() and not fingers.reached(state):
+                pausing = True  # resting on the object short of the law's width
+                return MONITOR_DONE
             done = monitor.until_converged(state)
             # A steady s_f while the fingers are still open or travelling is no grasp (the arm
             # hesitating is enough for it): the fingers must be closed and at rest.
@@ -895,9 +901,20 @@ class PickAndPlaceTask:
                 return None
             return done
 
-        if self._move(top, config.speeds.grasp_lift, converged_while_lifting) != MONITOR_DONE:
-            if self._hold_for(config.timeouts.converge, converged_while_lifting) != MONITOR_DONE:
-                raise TaskFailure(R_NOT_CONVERGED, "the grasp law did not converge")
+        while True:
+            pausing = False
+            if self._move(top, config.speeds.grasp_lift, converged_while_lifting) != MONITOR_DONE:
+                if (
+                    self._hold_for(config.timeouts.converge, converged_while_lifting)
+                    != MONITOR_DONE
+                ):
+                    raise TaskFailure(R_NOT_CONVERGED, "the grasp law did not converge")
+            if not pausing:
+                break
+            # Arm still: a steady s_f here is no convergence; the controller grasps meanwhile.
+            contact_pause = False
+            self._hold_for(config.rigid_contact_dwell, lambda s: monitor.check_health(s) and None)
+            monitor.converged_count = 0
         self._record_width()
         self._check_not_empty()
 

@@ -799,6 +799,9 @@ class PickAndPlaceTask:
             fingers = finger_axis_on_table(self._orientation)
         except ValueError as error:
             raise TaskFailure(R_BAD_GOAL, f"cannot locate the object: {error}") from error
+        # The camera at rest for the detection and the first view: the arm still settling from
+        # the approach moved the points 2-4 px per frame, and LK dropped one of the bottle's.
+        self._hold_for(config.dwell_settle, lambda _state: None)
         before_seq = self._points_seq()
         ok, message, _ = io.perception_start(prompt, config.timeouts.perception_start)
         if not ok:

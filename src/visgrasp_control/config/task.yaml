@@ -59,10 +59,11 @@ dwell_settle: 0.6
 dwell_width_tolerance: 0.0008
 dwell_reference: 0.8                      # dwell ends once D >= 0.8 D_ref (squeezed before lifting)
                                           # or the law is held at its max_squeeze floor
-rigid_contact_dwell: 3.0                  # [s] rigid: lift paused once the fingers rest on the
-                                          # object short of the law's width, while the controller
-                                          # grasps (a seed-18 bottle slid out of a lifting hand
-                                          # pressed only by a stalled move)
+rigid_contact_dwell: 7.0                  # [s] rigid: lift paused at gripper contact until the
+                                          # grasp goal succeeded, at most this long (a seed-18
+                                          # bottle slid out of a lifting hand pressed only by a
+                                          # stalled move; in the sim the stop waits for the
+                                          # stalled move's 5 s timeout: grasped 5.5 s after contact)
 min_converge_lift: 0.005                  # CONVERGED counts after this much slow lift
 empty_grasp_width: 0.012                 # closed this far after the grasp: nothing held
 min_points: 3

@@ -271,6 +271,14 @@ class GraspControllerTest(unittest.TestCase):
         self.assertLess(t_grasp - into_object[0], 3.5, "grasp came soon, not after a long stall")
         self.assertFalse([g for r, g in moves if r > t_grasp], "no move into the held object")
         last = states[-1][1]
+        # Reported to the task: contact at once, grasped once the grasp goal succeeded (the
+        # stop waits behind the stalled move in the gripper's queue, up to its 5 s timeout).
+        self.assertTrue(last.gripper_contact, "contact reported")
+        self.assertFalse(any(m.gripper_contact for _, m in states[:30]), "no contact while open")
+        deadline = time.time() + 12.0
+        while not last.gripper_grasped and time.time() < deadline:
+            last = self.frame_states(self.play([frames[-1]] * 15))[-1][1]
+        self.assertTrue(last.gripper_contact and last.gripper_grasped, "grasp reported")
         self.assertAlmostEqual(last.measured_width, object_width, delta=0.002)
         self.assertAlmostEqual(last.commanded_width, p["w_min"], places=9)
 

@@ -12,6 +12,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "python"))
 
 from visgrasp_task.geometry import Pose  # noqa: E402
 from visgrasp_task.state_machine import (  # noqa: E402
+    MODE_RIGID,
     PHASE_CONVERGED,
     PHASE_FAULT,
     PHASE_GRASPING,
@@ -61,6 +62,8 @@ class FakeWorld:
         self.dissimilarity = 62.0  # >= 0.8 x the reference 75: the dwell ends on settling
         self.closed_width = 0.02
         self.blocked_width: float | None = None  # measured width stops here; the law closes on
+        self.grasped_after: int | None = 30  # frames from contact (rigid) to the grasp's success
+        self.contact_frames = 0
         # The controller's law parameters (dynamic_reconfigure); None: cannot be read.
         self.params: dict[str, float | None] = {"d_min": 10.0, "max_squeeze": 0.25, "w_min": 0.01}
         self.saved_params: dict[str, float | None] = {}  # before the task's first set
@@ -211,6 +214,11 @@ class FakeWorld:
         scaling -= self.scaling_wobble * (1 + math.sin(self.seq))
         self.seq += 1
         self._publish_points(scaling)
+        blocked = self.blocked_width is not None and self.width < self.blocked_width
+        rigid = self.controller_mode == MODE_RIGID and self.controller_phase != PHASE_IDLE
+        contact = blocked and rigid
+        self.contact_frames = self.contact_frames + 1 if contact else 0
+        grasped = contact and self.grasped_after is not None
         self.state = GraspSnapshot(
             seq=self.seq,
             received=self.time,
@@ -226,6 +234,8 @@ class FakeWorld:
             status=status,
             fault=fault,
             squeeze_limited=self.squeeze_limited,
+            gripper_contact=contact,
+            gripper_grasped=grasped and self.contact_frames > self.grasped_after,
         )
 
     def _publish_points(self, scaling):

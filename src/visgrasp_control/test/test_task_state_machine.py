@@ -396,11 +396,17 @@ def test_regrasp_fails_cleanly_when_the_squeeze_bound_cannot_be_read(tmp_path):
     assert len([c for c in world.controller_calls if c[0] == "start"]) == 1
 
 
-@pytest.mark.parametrize(("dwell", "blocked"), [(1.5, 0.05), (0.0, 0.05), (1.5, None)])
-def test_rigid_lift_pauses_while_the_fingers_rest_on_the_object(tmp_path, dwell, blocked):
+@pytest.mark.parametrize(
+    ("dwell", "blocked", "grasped_after", "expected_pause"),
+    [(4.0, 0.05, 30, 1.0), (1.5, 0.05, None, 1.5), (0.0, 0.05, 30, 0.0), (4.0, None, 30, 0.0)],
+)
+def test_rigid_lift_pauses_from_gripper_contact_until_grasped(
+    tmp_path, dwell, blocked, grasped_after, expected_pause
+):
     world = FakeWorld()
     world.converge_after = 60  # the rigid law closes 1 mm per frame from 80 mm
-    world.blocked_width = blocked  # the fingers stop on the object there
+    world.blocked_width = blocked  # the fingers stop on the object there: gripper contact
+    world.grasped_after = grasped_after  # frames until the grasp goal succeeded; None: never
     task, _ = make_task(world, tmp_path, rigid_contact_dwell=dwell)
     arm = []
     command = world.command_pose
@@ -414,13 +420,13 @@ def test_rigid_lift_pauses_while_the_fingers_rest_on_the_object(tmp_path, dwell,
     assert result.success, result.reason
     phases = dict(result.phases)
     grasp = [(t, z) for t, z in arm if phases["grasp"] <= t <= phases["lift"]]
-    longest_still = max(b[0] - a[0] for a, b in zip(grasp, grasp[1:], strict=False))
-    if dwell and blocked:
-        assert longest_still >= dwell
-        paused_at = max(zip(grasp, grasp[1:], strict=False), key=lambda p: p[1][0] - p[0][0])
-        assert grasp[-1][1] > paused_at[1][1] >= paused_at[0][1]  # lifting again after it
+    pairs = list(zip(grasp, grasp[1:], strict=False))
+    before, after = max(pairs, key=lambda p: p[1][0] - p[0][0])
+    if expected_pause:
+        assert after[0] - before[0] == pytest.approx(expected_pause, abs=0.1)
+        assert grasp[-1][1] > after[1] >= before[1]  # lifting again after it
     else:
-        assert longest_still < 0.1
+        assert after[0] - before[0] < 0.1
 
 
 def test_a_failed_parameter_restore_is_retried_before_the_next_goal_moves(tmp_path):

@@ -23,6 +23,11 @@ float64 scaling_factor
 # or, after contact, at w_min.
 bool squeeze_limited
 
+# Rigid mode: the fingers stopped on the object and the gripper client is turning that into a
+# grasp goal (contact); that grasp goal succeeded (grasped). Both false otherwise.
+bool gripper_contact
+bool gripper_grasped
+
 # Gripper opening in metres.
 float64 commanded_width
 float64 measured_width

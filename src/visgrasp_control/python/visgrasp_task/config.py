@@ -156,9 +156,9 @@ class TaskConfig:
     dwell_settle: float = 0.6  # [s] width steady this long
     dwell_width_tolerance: float = 0.0008  # [m]
     dwell_reference: float = 0.8  # the dwell ends once D >= this x D_ref
-    # Rigid mode: once the fingers rest on the object short of the law's width, the slow lift
-    # pauses this long [s] (0 = off) while the controller turns the stalled move into a grasp
-    # goal (stop, then grasp: ~2.5 s with the Franka Hand's latency).
+    # Rigid mode: once the controller reports gripper contact, the slow lift pauses until its
+    # grasp goal succeeded, at most this long [s] (0 = off; in the sim, with the Franka timing,
+    # the grasp succeeded 5.5 s after contact).
     rigid_contact_dwell: float = 0.0
     # CONVERGED only counts once the hand has risen this much in the grasp phase (held = s_f
     # steady while moving up).

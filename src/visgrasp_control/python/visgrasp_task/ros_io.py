@@ -144,6 +144,8 @@ class RosTaskIO:
                 status=msg.status,
                 fault=msg.fault,
                 squeeze_limited=msg.squeeze_limited,
+                gripper_contact=msg.gripper_contact,
+                gripper_grasped=msg.gripper_grasped,
             )
 
     def _on_points(self, msg: TrackedPoints) -> None:

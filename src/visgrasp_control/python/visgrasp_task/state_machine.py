@@ -94,6 +94,8 @@ class GraspSnapshot:
     status: str = ""
     fault: str = ""
     squeeze_limited: bool = False  # the deformable law is held at its max_squeeze floor
+    gripper_contact: bool = False  # rigid: the fingers stopped on the object, a grasp follows
+    gripper_grasped: bool = False  # ... and that grasp goal succeeded
 
 
 @dataclass
@@ -887,15 +889,22 @@ class PickAndPlaceTask:
         contact_pause = mode == MODE_RIGID and config.rigid_contact_dwell > 0
         pausing = False
 
+        def grasped(state):
+            monitor.check_health(state)
+            if state is not None and (state.gripper_grasped or not state.gripper_contact):
+                return MONITOR_DONE
+            return None
+
         def converged_while_lifting(state):
             nonlocal pausing
             pose = io.hand_pose() or self._last_command
             lifted = pose.position[2] - grasp_start_z >= config.min_converge_lift
             closed = state is not None and fingers.update(io.now(), state)
             monitor.lifting = lifted and closed and mode == MODE_DEFORMABLE
-            if contact_pause and closed and fingers.still() and not fingers.reached(state):
-                pausing = True  # resting on the object short of the law's width
-                return MONITOR_DONE
+            if contact_pause and state is not None and state.gripper_contact:
+                pausing = not state.gripper_grasped  # the grasp goal is on its way
+                if pausing:
+                    return MONITOR_DONE
             done = monitor.until_converged(state)
             # A steady s_f while the fingers are still open or travelling is no grasp (the arm
             # hesitating is enough for it): the fingers must be closed and at rest.
@@ -914,9 +923,9 @@ class PickAndPlaceTask:
                     raise TaskFailure(R_NOT_CONVERGED, "the grasp law did not converge")
             if not pausing:
                 break
-            # Arm still: a steady s_f here is no convergence; the controller grasps meanwhile.
+            # Arm still until the grasp goal succeeded (a steady s_f here is no convergence).
             contact_pause = False
-            self._hold_for(config.rigid_contact_dwell, lambda s: monitor.check_health(s) and None)
+            self._hold_for(config.rigid_contact_dwell, grasped)
             monitor.converged_count = 0
         self._record_width()
         self._check_not_empty()

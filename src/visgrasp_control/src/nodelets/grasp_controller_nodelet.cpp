@@ -400,6 +400,8 @@ void GraspControllerNodelet::publishState(const ros::Time& stamp, const ControlO
   state->measured_width = measured ? *measured : std::nan("");
   state->status = status;
   const HandStatus hand = hand_->status();
+  state->gripper_contact = hand.contact;
+  state->gripper_grasped = hand.grasped;
   state->fault = fault;
   if (!hand.fault.empty()) {
     state->fault += (state->fault.empty() ? "gripper: " : "; gripper: ") + hand.fault;

@@ -24,7 +24,6 @@ from std_srvs.srv import Trigger
 
 from visgrasp_msgs.msg import (
     GraspActionGoal,
-    GraspActionResult,
     GraspState,
     MoveActionGoal,
     StopAction,
@@ -135,6 +134,15 @@ class GraspControllerTest(unittest.TestCase):
             rate.sleep()
         time.sleep(0.2)
         return stamps
+
+    def play_until_grasped(self, frame, timeout=12.0):
+        """Plays frame until a GraspState reports the grasp goal succeeded (the gripper's stop
+        waits behind a stalled move, up to its 5 s timeout); returns the last state."""
+        deadline = time.time() + timeout
+        while True:
+            last = self.frame_states(self.play([frame] * 15))[-1][1]
+            if last.gripper_grasped or time.time() > deadline:
+                return last
 
     def frame_states(self, stamps):
         with self.lock:
@@ -275,9 +283,8 @@ class GraspControllerTest(unittest.TestCase):
         # stop waits behind the stalled move in the gripper's queue, up to its 5 s timeout).
         self.assertTrue(last.gripper_contact, "contact reported")
         self.assertFalse(any(m.gripper_contact for _, m in states[:30]), "no contact while open")
-        deadline = time.time() + 12.0
-        while not last.gripper_grasped and time.time() < deadline:
-            last = self.frame_states(self.play([frames[-1]] * 15))[-1][1]
+        if not last.gripper_grasped:
+            last = self.play_until_grasped(frames[-1])
         self.assertTrue(last.gripper_contact and last.gripper_grasped, "grasp reported")
         self.assertAlmostEqual(last.measured_width, object_width, delta=0.002)
         self.assertAlmostEqual(last.commanded_width, p["w_min"], places=9)
@@ -294,10 +301,8 @@ class GraspControllerTest(unittest.TestCase):
         stamps = self.play([g0] + [pp.receding(g0, sf)] * 120)
         states = self.frame_states(stamps)
         self.assertAlmostEqual(states[-1][1].commanded_width, target, places=9)
-        try:  # the grasp's result, before the next test moves the object
-            rospy.wait_for_message(GRIPPER + "/grasp/result", GraspActionResult, 5.0)
-        except rospy.ROSException:
-            pass
+        # The grasp's result, before the next test moves the object.
+        self.assertTrue(self.play_until_grasped(pp.receding(g0, sf)).gripper_grasped)
         with self.lock:
             moves, grasps = list(self.moves), list(self.grasps)
         self.assertEqual(len(grasps), 1, f"contact produced one grasp goal; moves {moves}")

@@ -218,7 +218,8 @@ class FakeWorld:
         rigid = self.controller_mode == MODE_RIGID and self.controller_phase != PHASE_IDLE
         contact = blocked and rigid
         self.contact_frames = self.contact_frames + 1 if contact else 0
-        grasped = contact and self.grasped_after is not None
+        after = self.grasped_after
+        grasped = contact and after is not None and self.contact_frames > after
         self.state = GraspSnapshot(
             seq=self.seq,
             received=self.time,
@@ -235,7 +236,7 @@ class FakeWorld:
             fault=fault,
             squeeze_limited=self.squeeze_limited,
             gripper_contact=contact,
-            gripper_grasped=grasped and self.contact_frames > self.grasped_after,
+            gripper_grasped=grasped,
         )
 
     def _publish_points(self, scaling):

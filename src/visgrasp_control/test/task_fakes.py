@@ -52,6 +52,7 @@ class FakeWorld:
         self.lose_points_after: int | None = None
         self.bad_frames: set[int] = set()  # frames reported as FAULT too_few_points
         self.slip_after_z: float | None = None  # s_f drops once the hand is this high ...
+        self.slip_in_phase: str | None = None  # ... or in this task phase
         self.holds_from_d_min: float | None = None  # ... unless the grasp's D_min is this high
         self.started_d_min = 0.0
         self.gripper_move_heights = []  # hand z at each gripper_move
@@ -210,6 +211,8 @@ class FakeWorld:
             self.controller_phase = phase
         held = self.holds_from_d_min is not None and self.started_d_min >= self.holds_from_d_min
         if self.slip_after_z is not None and self.hand.position[2] > self.slip_after_z and not held:
+            scaling = 0.8
+        if self.slip_in_phase is not None and self.phase_log[-1:] == [self.slip_in_phase]:
             scaling = 0.8
         scaling -= self.scaling_wobble * (1 + math.sin(self.seq))
         self.seq += 1

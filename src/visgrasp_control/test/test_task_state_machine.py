@@ -294,6 +294,26 @@ def test_slip_after_lift_holds_the_object(tmp_path):
     assert world.gripper_calls[-1][0] == pytest.approx(0.08) and len(world.gripper_calls) == 1
 
 
+@pytest.mark.parametrize("phase", ["transport", "place"])
+def test_a_slip_while_placing_finishes_the_place(tmp_path, phase):
+    world = FakeWorld()
+    world.slip_in_phase = phase
+    task, _ = make_task(world, tmp_path)
+    result = task.run(Goal("lettuce"))
+    if phase == "transport":  # carried: stopped and held, as before
+        assert result.reason.startswith("slip_detected"), result.reason
+        assert world.controller_calls[-1] == ("stop",) and len(world.gripper_calls) == 1
+        return
+    # In the place descent the object is put down and let go, and the result says it slipped.
+    assert result.success, result.reason
+    assert "slipped while placing (scaling factor of the held object fell to 0.800)" in (
+        result.reason_detail
+    )
+    phases = [p for p, _ in result.phases]
+    assert phases[-4:] == ["place", "release", "retreat", "done"]
+    assert world.gripper_calls[-1][0] == pytest.approx(0.08) and len(world.gripper_calls) == 2
+
+
 def test_slip_in_the_lift_is_grasped_again_firmer(tmp_path):
     world = FakeWorld()
     world.slip_after_z = 0.17
@@ -887,6 +907,36 @@ def test_slip_watch_catches_a_held_object_sliding_across_the_image():
     assert caught.value.reason == "slip_detected" and seq == 15  # the 4th frame beyond 0.5
     with pytest.raises(ConfigError, match="max_shift"):
         config_from_dict({"slip": {"max_shift": 0.0}})
+
+
+def test_slip_watch_catches_a_slide_that_carries_points_off_the_image():
+    # A croissant sliding out in the lift: two of its four points leave the image first, the
+    # two left run on down it. That is a slip (grasp again), not tracks_lost.
+    now = [0.0]
+    watch = HeldObjectWatch(config_from_dict({}), lambda: now[0])
+    square = np.array([[0.0, 0.0], [40.0, 0.0], [40.0, 40.0], [0.0, 40.0]])  # RMS spread 28.3
+    watch.update(TrackedFrame(1, 1, square, np.ones(4, dtype=bool)))
+    left = np.array([False, True, True, False])
+    with pytest.raises(TaskFailure, match=r"moved 0\.[5-9]\d x .*\(2 of 4 points still") as caught:
+        for seq in range(2, 30):
+            now[0] = seq / 30
+            watch.update(TrackedFrame(seq, 1, square + [0.0, 1.5 * seq], left))
+    assert caught.value.reason == "slip_detected" and now[0] < 0.5  # before tracks_lost
+    # One point left is no evidence: tracks_lost; with the check off, two are not either.
+    for config, visible in (
+        ({}, [True, False, False, False]),
+        ({"slip": {"shift_min_points": 0}}, left),
+    ):
+        now[0] = 0.0
+        watch = HeldObjectWatch(config_from_dict(config), lambda: now[0])
+        watch.update(TrackedFrame(1, 1, square, np.ones(4, dtype=bool)))
+        with pytest.raises(TaskFailure) as caught:
+            for seq in range(2, 30):
+                now[0] = seq / 30
+                watch.update(TrackedFrame(seq, 1, square + [0.0, 1.5 * seq], np.array(visible)))
+        assert caught.value.reason == "tracks_lost", caught.value
+    with pytest.raises(ConfigError, match="shift_min_points"):
+        config_from_dict({"slip": {"shift_min_points": -1}})
 
 
 def test_shipped_task_yaml_is_a_valid_config():

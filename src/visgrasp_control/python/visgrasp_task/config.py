@@ -58,6 +58,10 @@ class SlipDetection:
     # Held object: its points' centroid moved more than this x their RMS spread from where they
     # were when the law stopped (held objects here moved <= 0.33, sliding ones >= 0.8).
     max_shift: float = 0.5
+    # Held object with fewer than min_points of the reference's points left: the shift alone is
+    # judged on at least this many (a croissant sliding out carried 2 of its 4 points off the
+    # image, and the goal ended tracks_lost instead of grasping again); 0 = off.
+    shift_min_points: int = 2
 
 
 @dataclass
@@ -253,6 +257,8 @@ class TaskConfig:
             raise ConfigError("slip.axis_min_share must be in (0, 1]")
         if not (math.isfinite(self.slip.max_shift) and self.slip.max_shift > 0):
             raise ConfigError("slip.max_shift must be > 0")
+        if self.slip.shift_min_points < 0:
+            raise ConfigError("slip.shift_min_points must be >= 0 (0 = off)")
         if not (math.isfinite(self.default_d_min) and self.default_d_min > 0):
             raise ConfigError("default_d_min must be positive")
         box = self.workspace

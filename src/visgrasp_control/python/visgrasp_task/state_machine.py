@@ -202,7 +202,8 @@ class HeldObjectWatch:
     of the reference's points visible) for timeouts.tracks_lost, or no new frame for
     timeouts.state_stale, and the object is no longer watched: tracks_lost (a croissant that
     slid out during the lift carried its points off the bottom of the image, and the task went
-    on to "place" it).
+    on to "place" it). Down to slip.shift_min_points of them, the points left are still
+    watched for the slide, which is a slip (grasp again), not a loss.
     """
 
     def __init__(self, config: TaskConfig, clock: Callable[[], float]):
@@ -243,22 +244,29 @@ class HeldObjectWatch:
         if frame.visible.shape != self.reference.visible.shape:
             return  # not the reference's points (malformed message): no verdict this frame
         both = frame.visible & self.reference.visible
-        if int(np.sum(both)) < self.config.min_points:
-            return  # too few common points: no verdict this frame
+        common, slip = int(np.sum(both)), self.config.slip
         reference, points = self.reference.pixels[both], frame.pixels[both]
-        scaling = receding_scaling(reference, points, self.config.slip.axis_min_share)
-        shift = image_shift(reference, points, self.reference_spread)
+        shift = image_shift(reference, points, self.reference_spread) if common else math.nan
+        if common < self.config.min_points:
+            # No verdict (tracks_lost runs on), but the points left may still show a slide.
+            if slip.shift_min_points and common >= slip.shift_min_points and math.isfinite(shift):
+                self._judge_shift(shift, f" ({common} of {len(both)} points still tracked)")
+            return
+        scaling = receding_scaling(reference, points, slip.axis_min_share)
         if not (math.isfinite(scaling) and math.isfinite(shift)):
             return
         self.verdict_time = self.clock()
         self.last_scaling = scaling
-        if scaling < 1.0 - self.config.slip.drop:
+        if scaling < 1.0 - slip.drop:
             self.low.update(True, f"scaling factor of the held object fell to {scaling:.3f}")
         else:
-            self.low.update(
-                shift > self.config.slip.max_shift,
-                f"held object's points moved {shift:.2f} x their spread across the image",
-            )
+            self._judge_shift(shift)
+
+    def _judge_shift(self, shift: float, note: str = "") -> None:
+        self.low.update(
+            shift > self.config.slip.max_shift,
+            f"held object's points moved {shift:.2f} x their spread across the image{note}",
+        )
 
 
 @dataclass
@@ -950,7 +958,11 @@ class PickAndPlaceTask:
         self._move(above_place, config.speeds.transport, slip_monitor)
 
         self._enter("place")
-        self._move(place.translated(dz=config.place_clearance), config.speeds.place, slip_monitor)
+        self._move(
+            place.translated(dz=config.place_clearance),
+            config.speeds.place,
+            self._placing_monitor(slip_monitor),
+        )
         self._record_width()
         self._stop_controller(hold=True)
         self._stop_perception()
@@ -960,6 +972,27 @@ class PickAndPlaceTask:
         self._open_gripper()
         self._enter("retreat")
         self._move(place.translated(dz=config.retreat_height), config.speeds.retreat)
+
+    def _placing_monitor(self, slip_monitor) -> Monitor | None:
+        """A slip seen in the place descent does not stop the arm there: putting the object down
+        is the best recovery (a mozzarella sliding slowly, 10 mm in 4 s, was stopped and held
+        28 mm above the table). The result says it slipped; other failures stop as before."""
+        if slip_monitor is None:
+            return None
+
+        def placing(state):
+            try:
+                return slip_monitor(state)
+            except TaskFailure as failure:
+                if failure.reason != R_SLIP:
+                    raise
+                if "slipped while placing" not in self._result.reason_detail:
+                    note = f"slipped while placing ({failure.detail}); placed"
+                    detail = self._result.reason_detail
+                    self._result.reason_detail = f"{detail}; {note}" if detail else note
+                return None
+
+        return placing
 
     def _width_settled(
         self, monitor: GraspMonitor, fingers: FingerWatch | None = None, near_reference=True

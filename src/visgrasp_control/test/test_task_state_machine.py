@@ -935,6 +935,15 @@ def test_slip_watch_catches_a_slide_that_carries_points_off_the_image():
                 now[0] = seq / 30
                 watch.update(TrackedFrame(seq, 1, square + [0.0, 1.5 * seq], np.array(visible)))
         assert caught.value.reason == "tracks_lost", caught.value
+    # A still frame with points missing does not break a streak of shrinking full frames.
+    watch = HeldObjectWatch(config_from_dict({}), lambda: 0.0)
+    watch.update(TrackedFrame(1, 1, square, np.ones(4, dtype=bool)))
+    with pytest.raises(TaskFailure, match="fell to 0.800"):
+        for seq in range(2, 12):
+            full = seq % 2 == 0
+            visible = np.ones(4, dtype=bool) if full else left
+            watch.update(TrackedFrame(seq, 1, square * 0.8 if full else square, visible))
+    assert seq == 8  # the 4th shrunk full frame
     with pytest.raises(ConfigError, match="shift_min_points"):
         config_from_dict({"slip": {"shift_min_points": -1}})
 

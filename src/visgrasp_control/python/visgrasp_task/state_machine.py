@@ -248,8 +248,10 @@ class HeldObjectWatch:
         reference, points = self.reference.pixels[both], frame.pixels[both]
         shift = image_shift(reference, points, self.reference_spread) if common else math.nan
         if common < self.config.min_points:
-            # No verdict (tracks_lost runs on), but the points left may still show a slide.
-            if slip.shift_min_points and common >= slip.shift_min_points and math.isfinite(shift):
+            # No verdict (tracks_lost runs on), but the points left may still show a slide;
+            # without one such a frame leaves the slip streak as it was.
+            partial = slip.shift_min_points and common >= slip.shift_min_points
+            if partial and shift > slip.max_shift:
                 self._judge_shift(shift, f" ({common} of {len(both)} points still tracked)")
             return
         scaling = receding_scaling(reference, points, slip.axis_min_share)

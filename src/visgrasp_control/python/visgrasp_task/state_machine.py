@@ -978,7 +978,8 @@ class PickAndPlaceTask:
     def _placing_monitor(self, slip_monitor) -> Monitor | None:
         """A slip seen in the place descent does not stop the arm there: putting the object down
         is the best recovery (a mozzarella sliding slowly, 10 mm in 4 s, was stopped and held
-        28 mm above the table). The result says it slipped; other failures stop as before."""
+        28 mm above the table). reason_detail (logged by the server) says it slipped; other
+        failures stop as before."""
         if slip_monitor is None:
             return None
 
@@ -989,7 +990,7 @@ class PickAndPlaceTask:
                 if failure.reason != R_SLIP:
                     raise
                 if "slipped while placing" not in self._result.reason_detail:
-                    note = f"slipped while placing ({failure.detail}); placed"
+                    note = f"slipped while placing ({failure.detail})"
                     detail = self._result.reason_detail
                     self._result.reason_detail = f"{detail}; {note}" if detail else note
                 return None

@@ -35,7 +35,16 @@ windup_margin: 0.003        # [m] deformable: command at most this far below the
 release_margin: 0.002       # [m] ... and above it (slow to let go: a drop is the worse error).
                             # Both for the Franka Hand's ~1 s latency (the law overshot; 6 mm
                             # steps still made a limit cycle); 0 = off
-free_windup_margin: 0.006   # [m] windup_margin until contact (D >= d_min): closes on the object
+# Contact (ends free_windup_margin, starts max_reopen and max_squeeze): D low-passed with
+# contact_filter_tau reaches d_min, or already contact_fraction x d_min where that is above
+# contact_noise_factor x the mean D of the first contact_baseline_frames frames (fingers open).
+# At D >= d_min a mozzarella ball was already squeezed 23 %, and max_squeeze counted from there
+# let the law reach 38 % (damage at 40 %); with 1 px tracking noise D is ~5 with the fingers open.
+contact_fraction: 0.1
+contact_noise_factor: 2.0
+contact_baseline_frames: 10
+contact_filter_tau: 0.15    # [s]
+free_windup_margin: 0.006   # [m] windup_margin until contact: closes on the object
                             # 2x faster; an overshoot there squeezes nothing; 0 = off
 max_reopen: 0.003           # [m] after contact: at most this above the narrowest measured width
                             # (the law re-opening while the arm lifts let a mozzarella drop)

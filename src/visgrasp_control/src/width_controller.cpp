@@ -46,6 +46,10 @@ const NumericField kFields[] = {
     {"dead_band", &LawParams::dead_band, nullptr},
     {"windup_margin", &LawParams::windup_margin, nullptr},
     {"release_margin", &LawParams::release_margin, nullptr},
+    {"contact_fraction", &LawParams::contact_fraction, nullptr},
+    {"contact_noise_factor", &LawParams::contact_noise_factor, nullptr},
+    {"contact_baseline_frames", nullptr, &LawParams::contact_baseline_frames},
+    {"contact_filter_tau", &LawParams::contact_filter_tau, nullptr},
     {"free_windup_margin", &LawParams::free_windup_margin, nullptr},
     {"max_reopen", &LawParams::max_reopen, nullptr},
     {"max_squeeze", &LawParams::max_squeeze, nullptr},
@@ -100,6 +104,15 @@ void validateParams(const LawParams& p) {
   if (p.dead_band >= p.w_max - p.w_min) reject("dead_band", p.dead_band, "must be < w_max - w_min");
   requireNonNegative("windup_margin", p.windup_margin);
   requireNonNegative("release_margin", p.release_margin);
+  requireFinite("contact_fraction", p.contact_fraction);
+  if (p.contact_fraction <= 0.0 || p.contact_fraction > 1.0) {
+    reject("contact_fraction", p.contact_fraction, "must be in (0, 1]");
+  }
+  requireNonNegative("contact_noise_factor", p.contact_noise_factor);
+  if (p.contact_baseline_frames < 1 || p.contact_baseline_frames > 10000) {
+    reject("contact_baseline_frames", p.contact_baseline_frames, "must be in [1, 10000]");
+  }
+  requireNonNegative("contact_filter_tau", p.contact_filter_tau);
   requireNonNegative("free_windup_margin", p.free_windup_margin);
   requireNonNegative("max_reopen", p.max_reopen);
   requireNonNegative("max_squeeze", p.max_squeeze);
@@ -201,6 +214,9 @@ void WidthController::reset(double initial_width) {
   output_width_ = law_width_;
   filtered_d_ = 0.0;
   filtered_sf_ = 1.0;
+  contact_d_ = 0.0;
+  baseline_d_sum_ = 0.0;
+  baseline_frames_ = 0;
   contact_seen_ = false;
   narrowest_since_contact_ = std::numeric_limits<double>::infinity();
   contact_width_ = std::numeric_limits<double>::quiet_NaN();
@@ -227,6 +243,25 @@ bool WidthController::updateConvergence(double scaling_factor, double dissimilar
          params_.converge_d_tolerance * std::max(std::abs(d_ref), 1e-12);
 }
 
+bool WidthController::updateContact(double dissimilarity, double dt) {
+  if (contact_seen_) return true;
+  lowPass(&contact_d_, dissimilarity, dt, params_.contact_filter_tau);
+  // The first frames after G0 (fingers open) measure the tracking noise's share of D.
+  if (baseline_frames_ < params_.contact_baseline_frames) {
+    baseline_d_sum_ += dissimilarity;
+    ++baseline_frames_;
+  }
+  // Never later than at d_min; below it only once D stands out of the noise.
+  double threshold = params_.d_min;
+  if (params_.contact_noise_factor <= 0.0) {
+    threshold *= params_.contact_fraction;
+  } else if (baseline_frames_ >= params_.contact_baseline_frames) {
+    const double noise = params_.contact_noise_factor * baseline_d_sum_ / baseline_frames_;
+    threshold = std::min(threshold, std::max(params_.contact_fraction * params_.d_min, noise));
+  }
+  return contact_d_ >= threshold;
+}
+
 ControlOutput WidthController::process(double stamp, const PointView& points) {
   ControlOutput out;
   out.width = output_width_;
@@ -244,6 +279,9 @@ ControlOutput WidthController::process(double stamp, const PointView& points) {
     have_stamp_ = true;
     filtered_d_ = 0.0;
     filtered_sf_ = 1.0;
+    contact_d_ = 0.0;
+    baseline_d_sum_ = 0.0;
+    baseline_frames_ = 0;
     sf_window_fill_ = 0;
     sf_window_next_ = 0;
     out.initial = true;
@@ -276,7 +314,7 @@ ControlOutput WidthController::process(double stamp, const PointView& points) {
   bool squeeze_limited = false;
   if (params_.mode == GraspMode::kDeformable) {
     law_width_ = deformableWidth(params_, law_width_, d, sf);
-    if (d >= params_.d_min && !contact_seen_) {
+    if (updateContact(signals.dissimilarity, dt) && !contact_seen_) {
       contact_seen_ = true;
       contact_width_ = std::isfinite(measured_width_) ? measured_width_ : output_width_;
     }

@@ -55,6 +55,7 @@ class FakeWorld:
         self.slip_in_phase: str | None = None  # ... or in this task phase
         self.holds_from_d_min: float | None = None  # ... unless the grasp's D_min is this high
         self.started_d_min = 0.0
+        self.narrowest_per_grasp: list[float] = []  # measured width while each grasp's law ran
         self.gripper_move_heights = []  # hand z at each gripper_move
         self.stall_in_phase: str | None = None  # the arm stops following in this task phase
         self.scaling_wobble = 0.0  # s_f amplitude while grasping: the object does not follow
@@ -139,6 +140,7 @@ class FakeWorld:
         self.controller_calls.append(("start", mode, object_text, d_min))
         self.grasp_started = True
         self.started_d_min = d_min
+        self.narrowest_per_grasp.append(math.inf)
         self.controller_phase = PHASE_WAITING
         self.controller_mode = mode
         self.frames = 0
@@ -209,6 +211,8 @@ class FakeWorld:
             if phase == PHASE_GRASPING:
                 self.width = max(self.closed_width, self.width - 0.001)
             self.controller_phase = phase
+            measured = max(self.width, self.blocked_width or 0.0)
+            self.narrowest_per_grasp[-1] = min(self.narrowest_per_grasp[-1], measured)
         held = self.holds_from_d_min is not None and self.started_d_min >= self.holds_from_d_min
         if self.slip_after_z is not None and self.hand.position[2] > self.slip_after_z and not held:
             scaling = 0.8

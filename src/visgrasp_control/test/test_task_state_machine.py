@@ -386,8 +386,8 @@ def test_regrasp_closes_at_most_max_extra_squeeze_beyond_the_first_grasp(tmp_pat
     assert result.regrasps == 1 and not [c for c in world.controller_calls if c[0] == "set_w_min"]
     world, result = regrasp_with_controller_bound(tmp_path, 0.25, max_extra_squeeze=0.9)
     assert result.regrasps == 1 and not [c for c in world.controller_calls if c[0] == "set_w_min"]
-    # Grasps that slipped before they converged (left behind in the slow lift, the fingers
-    # then opened to 80 mm) held no width: no floor from them.
+    # A grasp that slipped before it converged (left behind in the slow lift, the fingers then
+    # opened to 80 mm) gives the floor from the narrowest width it squeezed to, once.
     world = FakeWorld()
     world.converge_after = None
     world.squeeze_limited = True
@@ -395,7 +395,10 @@ def test_regrasp_closes_at_most_max_extra_squeeze_beyond_the_first_grasp(tmp_pat
     task, _ = make_task(world, tmp_path, regrasp={"attempts": 2, "max_extra_squeeze": 0.15})
     result = task.run(Goal("lettuce"))
     assert result.regrasps == 2 and "stayed behind" in result.reason, result.reason
-    assert not [c for c in world.controller_calls if c[0] == "set_w_min"]
+    floors = [c for c in world.controller_calls if c[0] == "set_w_min"]
+    assert len(floors) == 2 and floors[1] == ("set_w_min", None)
+    assert floors[0][1] == pytest.approx(0.85 * world.narrowest_per_grasp[0])
+    assert world.narrowest_per_grasp[0] < 0.07  # it closed on the object before it slipped
     with pytest.raises(ConfigError, match="max_extra_squeeze"):
         config_from_dict({"regrasp": {"max_extra_squeeze": 1.0}})
 

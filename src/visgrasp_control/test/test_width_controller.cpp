@@ -71,6 +71,9 @@ TEST(Laws, PaperDefaults) {
   EXPECT_EQ(p.windup_margin, 0.0);
   EXPECT_EQ(p.release_margin, 0.0);
   EXPECT_EQ(p.free_windup_margin, 0.0);
+  EXPECT_EQ(p.contact_fraction, 1.0);  // contact at D >= d_min
+  EXPECT_EQ(p.contact_noise_factor, 0.0);
+  EXPECT_EQ(p.contact_filter_tau, 0.0);
   EXPECT_EQ(p.max_reopen, 0.0);
   EXPECT_EQ(p.max_squeeze, 0.0);
   EXPECT_NO_THROW(vc::validateParams(p));
@@ -363,6 +366,88 @@ TEST(Controller, MaxSqueezeHoldsTheLawAboveAFractionOfTheContactWidth) {
   EXPECT_TRUE(out.squeeze_limited);
 }
 
+// A rectangle 1 x a whose D against the unit square is `target` (bisection on a).
+std::vector<double> rectangleWithDissimilarity(double target) {
+  double lo = 0.3;
+  double hi = 1.0;
+  for (int i = 0; i < 60; ++i) {
+    const double a = 0.5 * (lo + hi);
+    vc::WidthController probe;
+    probe.process(0.0, view(scaledSquare(1.0)));
+    const std::vector<double> shape = {0, 0, 1, 0, 1, a, 0, a};
+    (probe.process(0.1, view(shape)).dissimilarity > target ? lo : hi) = a;
+  }
+  return {0, 0, 1, 0, 1, lo, 0, lo};
+}
+
+TEST(Controller, ContactIsSeenBelowDMinOnlyAboveTheTrackingNoise) {
+  vc::LawParams p;  // d_min 10; contact at D >= 1 where the open-finger frames show D ~ 0
+  p.contact_fraction = 0.1;
+  p.contact_noise_factor = 2.0;
+  p.contact_baseline_frames = 5;
+  p.max_squeeze = 0.25;
+  p.w_initial = 0.07;
+  const std::vector<double> small = rectangleWithDissimilarity(3.0);
+  const std::vector<double> larger = rectangleWithDissimilarity(8.0);
+  const std::vector<double> past_d_min = rectangleWithDissimilarity(12.0);
+  {
+    vc::WidthController c(p);
+    double stamp = 0.0;
+    c.process(stamp, view(scaledSquare(1.0)));
+    c.setMeasuredWidth(0.07);
+    for (int i = 0; i < 5; ++i) c.process(stamp += 0.1, view(scaledSquare(1.0)));
+    EXPECT_FALSE(c.contactSeen());
+    c.setMeasuredWidth(0.06);
+    EXPECT_NEAR(c.process(stamp += 0.1, view(small)).dissimilarity, 3.0, 1e-6);
+    EXPECT_TRUE(c.contactSeen());  // D 3 < d_min: seen at 60 mm
+    vc::ControlOutput out;
+    for (int i = 0; i < 500; ++i) out = c.process(stamp += 0.1, view(small));
+    EXPECT_NEAR(out.width, 0.045, 1e-12);  // max_squeeze from 60 mm
+  }
+  {
+    // Noisy tracking: the open-finger frames alternate D 0 / 6 (mean 3, threshold 6).
+    vc::WidthController c(p);
+    double stamp = 0.0;
+    c.process(stamp, view(scaledSquare(1.0)));
+    const std::vector<double> jitter = rectangleWithDissimilarity(6.0);
+    for (int i = 0; i < 5; ++i) {
+      c.process(stamp += 0.1, view(i % 2 ? jitter : scaledSquare(1.0)));
+      EXPECT_FALSE(c.contactSeen()) << i;  // d_min until the noise is measured
+    }
+    c.process(stamp += 0.1, view(small));
+    EXPECT_FALSE(c.contactSeen());  // within the noise
+    c.process(stamp += 0.1, view(larger));
+    EXPECT_TRUE(c.contactSeen());
+  }
+  {
+    // Noise above d_min / 2: contact at d_min, never later.
+    vc::WidthController c(p);
+    double stamp = 0.0;
+    c.process(stamp, view(scaledSquare(1.0)));
+    for (int i = 0; i < 5; ++i) c.process(stamp += 0.1, view(larger));
+    c.process(stamp += 0.1, view(larger));
+    EXPECT_FALSE(c.contactSeen());
+    c.process(stamp += 0.1, view(past_d_min));
+    EXPECT_TRUE(c.contactSeen());
+  }
+  {
+    // Low-passed (tau 0.3 s, frames 0.1 s): one frame of D 3 is 0.75 < 1, two are 1.31.
+    vc::LawParams filtered = p;
+    filtered.contact_filter_tau = 0.3;
+    vc::WidthController c(filtered);
+    double stamp = 0.0;
+    c.process(stamp, view(scaledSquare(1.0)));
+    for (int i = 0; i < 5; ++i) c.process(stamp += 0.1, view(scaledSquare(1.0)));
+    c.process(stamp += 0.1, view(small));
+    EXPECT_FALSE(c.contactSeen());
+    for (int i = 0; i < 5; ++i) c.process(stamp += 0.1, view(scaledSquare(1.0)));
+    EXPECT_FALSE(c.contactSeen());  // the spike decayed
+    c.process(stamp += 0.1, view(small));
+    c.process(stamp += 0.1, view(small));
+    EXPECT_TRUE(c.contactSeen());
+  }
+}
+
 TEST(Controller, ReleaseMarginLimitsCommandAboveMeasuredWidth) {
   vc::LawParams p;  // deformable, D_ref = 75: a large D opens the law
   p.release_margin = 0.002;
@@ -472,6 +557,12 @@ TEST(Params, InvalidValuesNameTheParameter) {
       {"dead_band", 0.07},
       {"windup_margin", -0.001},
       {"release_margin", -0.001},
+      {"contact_fraction", 0.0},
+      {"contact_fraction", 1.5},
+      {"contact_fraction", kNan},
+      {"contact_noise_factor", -1.0},
+      {"contact_baseline_frames", 0},
+      {"contact_filter_tau", -0.1},
       {"free_windup_margin", -0.001},
       {"max_reopen", -0.001},
       {"max_squeeze", -0.1},

@@ -36,7 +36,15 @@ struct LawParams {
   double dead_band = 0.0;         // [m] output changes only by more than this; 0 = off
   double windup_margin = 0.0;     // [m] deformable: never below measured width - margin; 0 = off
   double release_margin = 0.0;    // [m] deformable: never above measured width + margin; 0 = off
-  // [m] deformable: windup_margin until contact (D >= d_min); 0 = off
+  // Deformable contact (the fingers touch the object; starts the bounds below): D low-passed
+  // with contact_filter_tau reaches d_min, or earlier contact_fraction x d_min where that is
+  // above contact_noise_factor x the mean D of the first contact_baseline_frames frames after
+  // G0 (tracking noise; 0 = not measured).
+  double contact_fraction = 1.0;
+  double contact_noise_factor = 0.0;
+  int contact_baseline_frames = 10;
+  double contact_filter_tau = 0.0;  // [s]
+  // [m] deformable: windup_margin until contact; 0 = off
   double free_windup_margin = 0.0;
   // [m] deformable, after contact: never above the narrowest measured width + this; 0 = off
   double max_reopen = 0.0;
@@ -106,6 +114,8 @@ class WidthController {
   // past the max_squeeze floor or, after contact, w_min.
   bool updateConvergence(double scaling_factor, double dissimilarity, double d_ref,
                          bool reopen_capped, bool squeeze_limited);
+  // Deformable: feeds one frame's raw D to the contact test; true once contact is seen.
+  bool updateContact(double dissimilarity, double dt);
 
   LawParams params_;
   Procrustes procrustes_;
@@ -114,7 +124,11 @@ class WidthController {
   double filtered_d_ = 0.0;
   double filtered_sf_ = 1.0;
   double measured_width_ = std::numeric_limits<double>::quiet_NaN();
-  // D reached d_min since G0 (the fingers touch the object); narrowest measured width since.
+  // Contact test state: low-passed D, and the sum / count of D over the baseline frames.
+  double contact_d_ = 0.0;
+  double baseline_d_sum_ = 0.0;
+  int baseline_frames_ = 0;
+  // Contact seen since G0; narrowest measured width since.
   bool contact_seen_ = false;
   double narrowest_since_contact_ = std::numeric_limits<double>::infinity();
   // Finger width when contact was first seen (measured, else commanded); NaN before contact.

@@ -378,6 +378,7 @@ class GraspMonitor:
         self.reference_scaling: float | None = None
         self.states_seen = 0
         self.dissimilarities: list[float] = []
+        self.narrowest_width = math.inf  # measured, while the law closed on the object
 
     def _new_state(self, state: GraspSnapshot | None) -> bool:
         if state is None or state.seq == self.last_seq:
@@ -417,6 +418,8 @@ class GraspMonitor:
             return None
         if math.isfinite(state.dissimilarity):
             self.dissimilarities.append(state.dissimilarity)
+        if math.isfinite(state.measured_width):
+            self.narrowest_width = min(self.narrowest_width, state.measured_width)
         # Rising with the hand, a held object keeps its image size; one left behind recedes. While
         # D tracks D_ref the law tightens on it (D_ref grows with 1 - s_f); once the view change
         # lifts D well above D_ref, the law opens instead: the object stays behind, a slip. So
@@ -684,11 +687,9 @@ class PickAndPlaceTask:
 
         d_min = d_choice.d_min
         while True:
-            converged_width = float("nan")  # stays NaN when this grasp slips before converging
             monitor = self._start_grasp(goal.prompt, mode, object_text, d_min)
             try:
                 self._grasp_while_lifting(mode, pick, monitor)
-                converged_width = self._result.final_width
                 slip_monitor = self._slip_monitor(monitor)
                 self._lift(pick, slip_monitor)
                 break
@@ -700,7 +701,7 @@ class PickAndPlaceTask:
             self._release_for_regrasp(pick)
             d_min *= config.regrasp.d_min_factor
             self._set_regrasp_squeeze_bound()
-            self._set_regrasp_width_floor(mode, converged_width)
+            self._set_regrasp_width_floor(mode, monitor.narrowest_width)
             self._result.regrasps += 1
             self._result.d_min = d_min
             self._result.reason_detail = f"grasped again after: {slipped}"
@@ -751,16 +752,18 @@ class PickAndPlaceTask:
         self._set_controller_param("max_squeeze", bound)
 
     def _set_regrasp_width_floor(self, mode: int, held: float) -> None:
-        """Deformable: a later grasp closes at most regrasp.max_extra_squeeze of the width the
-        first converged one held (`held`; NaN when the grasp slipped before converging) beyond
-        it. Its contact, seen when D passes the raised D_min, can come
-        late (a croissant's D barely rises), and the squeeze bound relative to it let one held
-        at 47 mm be closed to 23 mm. Through the controller's w_min, restored at the end."""
+        """Deformable: a later grasp closes at most regrasp.max_extra_squeeze beyond the
+        narrowest width the first one measured while its law ran (`held`; inf when none). A later
+        grasp's contact can come late (a croissant's D barely rose), and the squeeze bound
+        relative to it let one held at 47 mm be closed to 23 mm. Not the width it ended at:
+        a croissant squeezed to 44 mm that the law re-opened to 47.6 mm as it stayed behind was
+        then held at 40.5 mm by the second grasp and slid out again. Through the controller's
+        w_min, restored at the end."""
         extra = self.config.regrasp.max_extra_squeeze
         if extra <= 0 or mode != MODE_DEFORMABLE or not math.isfinite(held):
             return
         if "w_min" in self._params_to_restore:
-            return  # set after an earlier attempt: from the first grasp that converged
+            return  # set after an earlier attempt: from the first grasp
         floor = held * (1.0 - extra)
         if floor > self._controller_param("w_min"):
             self._set_controller_param("w_min", floor)

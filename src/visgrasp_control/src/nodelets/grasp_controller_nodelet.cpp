@@ -81,6 +81,10 @@ LawParams lawFromConfig(const Config& c, GraspMode mode) {
   p.dead_band = c.dead_band;
   p.windup_margin = c.windup_margin;
   p.release_margin = c.release_margin;
+  p.contact_fraction = c.contact_fraction;
+  p.contact_noise_factor = c.contact_noise_factor;
+  p.contact_baseline_frames = c.contact_baseline_frames;
+  p.contact_filter_tau = c.contact_filter_tau;
   p.free_windup_margin = c.free_windup_margin;
   p.max_reopen = c.max_reopen;
   p.max_squeeze = c.max_squeeze;

@@ -214,9 +214,7 @@ void WidthController::reset(double initial_width) {
   output_width_ = law_width_;
   filtered_d_ = 0.0;
   filtered_sf_ = 1.0;
-  contact_d_ = 0.0;
-  baseline_d_sum_ = 0.0;
-  baseline_frames_ = 0;
+  clearContactTest();
   contact_seen_ = false;
   narrowest_since_contact_ = std::numeric_limits<double>::infinity();
   contact_width_ = std::numeric_limits<double>::quiet_NaN();
@@ -243,8 +241,13 @@ bool WidthController::updateConvergence(double scaling_factor, double dissimilar
          params_.converge_d_tolerance * std::max(std::abs(d_ref), 1e-12);
 }
 
-bool WidthController::updateContact(double dissimilarity, double dt) {
-  if (contact_seen_) return true;
+void WidthController::clearContactTest() {
+  contact_d_ = 0.0;
+  baseline_d_sum_ = 0.0;
+  baseline_frames_ = 0;
+}
+
+bool WidthController::contactReached(double dissimilarity, double dt) {
   lowPass(&contact_d_, dissimilarity, dt, params_.contact_filter_tau);
   // The first frames after G0 (fingers open) measure the tracking noise's share of D.
   if (baseline_frames_ < params_.contact_baseline_frames) {
@@ -279,9 +282,7 @@ ControlOutput WidthController::process(double stamp, const PointView& points) {
     have_stamp_ = true;
     filtered_d_ = 0.0;
     filtered_sf_ = 1.0;
-    contact_d_ = 0.0;
-    baseline_d_sum_ = 0.0;
-    baseline_frames_ = 0;
+    clearContactTest();
     sf_window_fill_ = 0;
     sf_window_next_ = 0;
     out.initial = true;
@@ -314,7 +315,7 @@ ControlOutput WidthController::process(double stamp, const PointView& points) {
   bool squeeze_limited = false;
   if (params_.mode == GraspMode::kDeformable) {
     law_width_ = deformableWidth(params_, law_width_, d, sf);
-    if (updateContact(signals.dissimilarity, dt) && !contact_seen_) {
+    if (!contact_seen_ && contactReached(signals.dissimilarity, dt)) {
       contact_seen_ = true;
       contact_width_ = std::isfinite(measured_width_) ? measured_width_ : output_width_;
     }

@@ -114,8 +114,9 @@ class WidthController {
   // past the max_squeeze floor or, after contact, w_min.
   bool updateConvergence(double scaling_factor, double dissimilarity, double d_ref,
                          bool reopen_capped, bool squeeze_limited);
-  // Deformable: feeds one frame's raw D to the contact test; true once contact is seen.
-  bool updateContact(double dissimilarity, double dt);
+  // Deformable, before contact: feeds one frame's raw D to the contact test; true when it passes.
+  bool contactReached(double dissimilarity, double dt);
+  void clearContactTest();
 
   LawParams params_;
   Procrustes procrustes_;

@@ -48,6 +48,8 @@ free_windup_margin: 0.006   # [m] windup_margin until contact: closes on the obj
                             # 2x faster; an overshoot there squeezes nothing; 0 = off
 max_reopen: 0.003           # [m] after contact: at most this above the narrowest measured width
                             # (the law re-opening while the arm lifts let a mozzarella drop)
+max_contact_width: 0.0      # [m] after contact never above this; 0 = off (the task sets it for
+                            # a grasp after a slip: regrasp/min_extra_squeeze in task.yaml)
 max_squeeze: 0.25           # after contact never below 75 % of the width at contact: a slippery
                             # ball the law could not hold at 51 mm was crushed to 37 mm (48 %)
 min_visible_points: 3

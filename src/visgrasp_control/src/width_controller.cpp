@@ -52,6 +52,7 @@ const NumericField kFields[] = {
     {"contact_filter_tau", &LawParams::contact_filter_tau, nullptr},
     {"free_windup_margin", &LawParams::free_windup_margin, nullptr},
     {"max_reopen", &LawParams::max_reopen, nullptr},
+    {"max_contact_width", &LawParams::max_contact_width, nullptr},
     {"max_squeeze", &LawParams::max_squeeze, nullptr},
     {"min_visible_points", nullptr, &LawParams::min_visible_points},
     {"converge_window", nullptr, &LawParams::converge_window},
@@ -115,6 +116,10 @@ void validateParams(const LawParams& p) {
   requireNonNegative("contact_filter_tau", p.contact_filter_tau);
   requireNonNegative("free_windup_margin", p.free_windup_margin);
   requireNonNegative("max_reopen", p.max_reopen);
+  requireNonNegative("max_contact_width", p.max_contact_width);
+  if (p.max_contact_width > 0.0 && p.max_contact_width <= p.w_min) {
+    reject("max_contact_width", p.max_contact_width, "must be 0 (off) or > w_min");
+  }
   requireNonNegative("max_squeeze", p.max_squeeze);
   if (p.max_squeeze >= 1.0) reject("max_squeeze", p.max_squeeze, "must be < 1");
   if (p.min_visible_points < Procrustes::kMinPoints) {
@@ -339,6 +344,12 @@ ControlOutput WidthController::process(double stamp, const PointView& points) {
         reopen_capped = params_.max_reopen > 0.0 && law_width_ > cap;
         if (reopen_capped) law_width_ = cap;
       }
+    }
+    // A grasp after a slip holds tighter than the one that slipped: an absolute cap.
+    if (contact_seen_ && params_.max_contact_width > 0.0 &&
+        law_width_ > params_.max_contact_width) {
+      reopen_capped = true;
+      law_width_ = params_.max_contact_width;
     }
     // A soft object that will not follow the hand at this squeeze is not squeezed further (the
     // task regrasps it): the law never closes below (1 - max_squeeze) x the width at contact.

@@ -67,7 +67,12 @@ class FakeWorld:
         self.grasped_after: int | None = 30  # frames from contact (rigid) to the grasp's success
         self.contact_frames = 0
         # The controller's law parameters (dynamic_reconfigure); None: cannot be read.
-        self.params: dict[str, float | None] = {"d_min": 10.0, "max_squeeze": 0.25, "w_min": 0.01}
+        self.params: dict[str, float | None] = {
+            "d_min": 10.0,
+            "max_squeeze": 0.25,
+            "w_min": 0.01,
+            "max_contact_width": 0.0,
+        }
         self.saved_params: dict[str, float | None] = {}  # before the task's first set
         self.param_restores_fail = False  # controller_set_param(name, None) fails
         # Controller state.
@@ -79,6 +84,7 @@ class FakeWorld:
         self.points: TrackedFrame | None = None
         self.grasp_started = False
         self.points_lost_above_z: float | None = None  # perception loses every point up there
+        self.points_lost_in_phase: str | None = None  # ... or in this task phase
         self.next_frame = 0.0
         self.tracking = False
 
@@ -260,7 +266,10 @@ class FakeWorld:
             image = local @ self.CAMERA_MATRIX.T
             visible = local[:, 2] > 0
             pixels = image[:, :2] / np.where(visible, image[:, 2], 1.0)[:, None]
-        if (
+        lost_here = self.points_lost_in_phase is not None and self.phase_log[-1:] == [
+            self.points_lost_in_phase
+        ]
+        if lost_here or (
             self.points_lost_above_z is not None
             and self.hand.position[2] > self.points_lost_above_z
         ):

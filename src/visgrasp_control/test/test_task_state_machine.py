@@ -314,6 +314,27 @@ def test_a_slip_while_placing_finishes_the_place(tmp_path, phase):
     assert world.gripper_calls[-1][0] == pytest.approx(0.08) and len(world.gripper_calls) == 2
 
 
+@pytest.mark.parametrize("phase", ["transport", "place"])
+def test_tracks_lost_while_placing_finishes_the_place(tmp_path, phase):
+    world = FakeWorld()
+    world.points_lost_in_phase = phase
+    task, _ = make_task(world, tmp_path)
+    result = task.run(Goal("lettuce"))
+    if phase == "transport":  # carried: stopped and held
+        assert result.reason.startswith("tracks_lost"), result.reason
+        assert world.controller_calls[-1] == ("stop",) and len(world.gripper_calls) == 1
+        return
+    # In the place descent a held object whose points were lost is put down all the same (a
+    # paper towel roll, held 6 mm below the pads, lost 2 of its 4 points there).
+    assert result.success, result.reason
+    assert "tracks lost while placing (held object's points not tracked for" in (
+        result.reason_detail
+    )
+    phases = [p for p, _ in result.phases]
+    assert phases[-4:] == ["place", "release", "retreat", "done"]
+    assert world.gripper_calls[-1][0] == pytest.approx(0.08) and len(world.gripper_calls) == 2
+
+
 def test_slip_in_the_lift_is_grasped_again_firmer(tmp_path):
     world = FakeWorld()
     world.slip_after_z = 0.17
@@ -401,6 +422,50 @@ def test_regrasp_closes_at_most_max_extra_squeeze_beyond_the_first_grasp(tmp_pat
     assert world.narrowest_per_grasp[0] < 0.07  # it closed on the object before it slipped
     with pytest.raises(ConfigError, match="max_extra_squeeze"):
         config_from_dict({"regrasp": {"max_extra_squeeze": 1.0}})
+    assert not [c for c in world.controller_calls if c[0] == "set_max_contact_width"]
+
+
+def test_regrasp_holds_at_least_min_extra_squeeze_tighter_than_the_first_grasp(tmp_path):
+    world, result = regrasp_with_controller_bound(
+        tmp_path, 0.25, max_extra_squeeze=0.15, min_extra_squeeze=0.08
+    )
+    assert result.success and result.regrasps == 1, result.reason
+    calls = [c[0] for c in world.controller_calls]
+    caps = [c for c in world.controller_calls if c[0] == "set_max_contact_width"]
+    held = world.narrowest_per_grasp[0]
+    assert caps == [
+        ("set_max_contact_width", pytest.approx(0.92 * held)),
+        ("set_max_contact_width", None),
+    ]  # set for the second grasp, then restored
+    starts = [i for i, name in enumerate(calls) if name == "start"]
+    assert starts[0] < calls.index("set_max_contact_width") < starts[1]
+    assert world.params["max_contact_width"] == 0.0
+    # Not in rigid mode, and never looser than a cap the controller was configured with.
+    world, result = regrasp_with_controller_bound(
+        tmp_path, 0.25, mode=MODE_RIGID, min_extra_squeeze=0.08
+    )
+    assert result.regrasps == 1
+    assert not [c for c in world.controller_calls if c[0] == "set_max_contact_width"]
+    world = FakeWorld()
+    world.slip_after_z = 0.17
+    world.holds_from_d_min = 14.0
+    world.params["max_contact_width"] = 0.03
+    task, _ = make_task(world, tmp_path, regrasp={"attempts": 1, "min_extra_squeeze": 0.08})
+    assert task.run(Goal("lettuce")).regrasps == 1
+    assert not [c for c in world.controller_calls if c[0] == "set_max_contact_width"]
+
+
+@pytest.mark.parametrize(
+    "regrasp",
+    [
+        {"min_extra_squeeze": -0.1},
+        {"min_extra_squeeze": 0.95},
+        {"min_extra_squeeze": 0.15, "max_extra_squeeze": 0.15},
+    ],
+)
+def test_regrasp_width_window_must_be_consistent(regrasp):
+    with pytest.raises(ConfigError, match="min_extra_squeeze"):
+        config_from_dict({"regrasp": regrasp})
 
 
 @pytest.mark.parametrize("configured", [0.0, 0.35, 0.5])

@@ -75,6 +75,7 @@ TEST(Laws, PaperDefaults) {
   EXPECT_EQ(p.contact_noise_factor, 0.0);
   EXPECT_EQ(p.contact_filter_tau, 0.0);
   EXPECT_EQ(p.max_reopen, 0.0);
+  EXPECT_EQ(p.max_contact_width, 0.0);
   EXPECT_EQ(p.max_squeeze, 0.0);
   EXPECT_NO_THROW(vc::validateParams(p));
 }
@@ -310,6 +311,32 @@ TEST(Controller, MaxReopenCapsOpeningAfterContact) {
   c.setMeasuredWidth(0.07);
   for (int i = 0; i < 10; ++i) width = c.process(stamp += 0.1, view(squashed)).width;
   EXPECT_GT(width, 0.06);
+}
+
+TEST(Controller, MaxContactWidthCapsTheLawOnlyAfterContact) {
+  vc::LawParams p;  // deformable, D >> D_ref once squashed: the paper's law opens every frame
+  p.max_contact_width = 0.04;
+  p.w_initial = 0.07;
+  vc::WidthController c(p);
+  c.process(0.0, view(scaledSquare(1.0)));
+  double stamp = 0.0;
+  c.setMeasuredWidth(0.07);
+  vc::ControlOutput out = c.process(stamp += 0.1, view(scaledSquare(1.0)));
+  EXPECT_FALSE(c.contactSeen());
+  EXPECT_GT(out.width, 0.06);  // before contact the law closes from open, not to the cap
+  const std::vector<double> squashed = {0, 0, 1, 0, 1, 0.4, 0, 0.4};
+  out = c.process(stamp += 0.1, view(squashed));
+  EXPECT_TRUE(c.contactSeen());
+  EXPECT_NEAR(out.width, 0.04, 1e-12);  // the law wants to open; held at the cap
+  for (int i = 0; i < 30; ++i) out = c.process(stamp += 0.1, view(squashed));
+  EXPECT_NEAR(out.width, 0.04, 1e-12);
+  EXPECT_TRUE(out.converged);  // pinned at the cap with D above D_ref and s_f steady
+  c.reset(0.07);
+  p.max_contact_width = 0.0;  // off: the law opens freely again
+  c.configure(p);
+  c.process(stamp += 0.1, view(scaledSquare(1.0)));
+  for (int i = 0; i < 10; ++i) out = c.process(stamp += 0.1, view(squashed));
+  EXPECT_GT(out.width, 0.07);
 }
 
 TEST(Controller, MaxSqueezeHoldsTheLawAboveAFractionOfTheContactWidth) {
@@ -565,6 +592,9 @@ TEST(Params, InvalidValuesNameTheParameter) {
       {"contact_filter_tau", -0.1},
       {"free_windup_margin", -0.001},
       {"max_reopen", -0.001},
+      {"max_contact_width", -0.001},
+      {"max_contact_width", 0.005},
+      {"max_contact_width", kNan},
       {"max_squeeze", -0.1},
       {"max_squeeze", 1.0},
       {"max_squeeze", kNan},

@@ -94,6 +94,9 @@ class RegraspParams:
     # Deformable: grasps after the first close at most this fraction of the width the first one
     # held beyond it (the controller's w_min, set for them); 0 = no such floor.
     max_extra_squeeze: float = 0.0
+    # Deformable: ... and hold at least this fraction tighter than it (the controller's
+    # max_contact_width, set for them); 0 = no such cap. Below max_extra_squeeze.
+    min_extra_squeeze: float = 0.0
 
 
 @dataclass
@@ -283,6 +286,13 @@ class TaskConfig:
         extra = regrasp.max_extra_squeeze
         if not (math.isfinite(extra) and 0.0 <= extra <= 0.9):
             raise ConfigError(f"regrasp.max_extra_squeeze must be in [0, 0.9], got {extra}")
+        tighter = regrasp.min_extra_squeeze
+        if not (math.isfinite(tighter) and 0.0 <= tighter <= 0.9):
+            raise ConfigError(f"regrasp.min_extra_squeeze must be in [0, 0.9], got {tighter}")
+        if tighter > 0 and extra > 0 and tighter >= extra:
+            raise ConfigError(
+                f"regrasp.min_extra_squeeze ({tighter}) must be below max_extra_squeeze ({extra})"
+            )
         cal = self.calibration
         if cal.window < 2 or not cal.max_relative_spread > 0:
             raise ConfigError("calibration window >= 2 and max_relative_spread > 0 required")

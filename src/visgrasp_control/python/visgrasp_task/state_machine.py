@@ -701,7 +701,7 @@ class PickAndPlaceTask:
             self._release_for_regrasp(pick)
             d_min *= config.regrasp.d_min_factor
             self._set_regrasp_squeeze_bound()
-            self._set_regrasp_width_floor(mode, monitor.narrowest_width)
+            self._set_regrasp_width_window(mode, monitor.narrowest_width)
             self._result.regrasps += 1
             self._result.d_min = d_min
             self._result.reason_detail = f"grasped again after: {slipped}"
@@ -751,22 +751,30 @@ class PickAndPlaceTask:
             return  # unbounded (0) or already as loose: a later grasp never gets a tighter floor
         self._set_controller_param("max_squeeze", bound)
 
-    def _set_regrasp_width_floor(self, mode: int, held: float) -> None:
+    def _set_regrasp_width_window(self, mode: int, held: float) -> None:
         """Deformable: a later grasp closes at most regrasp.max_extra_squeeze beyond the
-        narrowest width the first one measured while its law ran (`held`; inf when none). A later
+        narrowest width the first one measured while its law ran (`held`; inf when none) and,
+        after contact, holds at least regrasp.min_extra_squeeze tighter than it. A later
         grasp's contact can come late (a croissant's D barely rose), and the squeeze bound
         relative to it let one held at 47 mm be closed to 23 mm. Not the width it ended at:
         a croissant squeezed to 44 mm that the law re-opened to 47.6 mm as it stayed behind was
-        then held at 40.5 mm by the second grasp and slid out again. Through the controller's
-        w_min, restored at the end."""
-        extra = self.config.regrasp.max_extra_squeeze
-        if extra <= 0 or mode != MODE_DEFORMABLE or not math.isfinite(held):
+        then held at 40.5 mm by the second grasp and slid out again. The cap: D of a second
+        grasp is measured from a new G0, and a croissant's reached the raised D_ref at the width
+        the first grasp slipped at. Through the controller's w_min and max_contact_width, set
+        once (from the first grasp) and restored at the end."""
+        if mode != MODE_DEFORMABLE or not math.isfinite(held):
             return
-        if "w_min" in self._params_to_restore:
-            return  # set after an earlier attempt: from the first grasp
-        floor = held * (1.0 - extra)
-        if floor > self._controller_param("w_min"):
-            self._set_controller_param("w_min", floor)
+        extra = self.config.regrasp.max_extra_squeeze
+        if extra > 0 and "w_min" not in self._params_to_restore:
+            floor = held * (1.0 - extra)
+            if floor > self._controller_param("w_min"):
+                self._set_controller_param("w_min", floor)
+        tighter = self.config.regrasp.min_extra_squeeze
+        if tighter > 0 and "max_contact_width" not in self._params_to_restore:
+            cap = held * (1.0 - tighter)
+            configured = self._controller_param("max_contact_width")
+            if cap > self._controller_param("w_min") and (configured <= 0 or cap < configured):
+                self._set_controller_param("max_contact_width", cap)
 
     def _controller_param(self, name: str) -> float:
         value = self.io.controller_get_param(name)
@@ -979,21 +987,24 @@ class PickAndPlaceTask:
         self._move(place.translated(dz=config.retreat_height), config.speeds.retreat)
 
     def _placing_monitor(self, slip_monitor) -> Monitor | None:
-        """A slip seen in the place descent does not stop the arm there: putting the object down
-        is the best recovery (a mozzarella sliding slowly, 10 mm in 4 s, was stopped and held
-        28 mm above the table). reason_detail (logged by the server) says it slipped; other
+        """A slip or lost tracks seen in the place descent do not stop the arm there: putting the
+        object down is the best recovery (a mozzarella sliding slowly, 10 mm in 4 s, was stopped
+        and held 28 mm above the table; a paper towel roll held still lost 2 of its 4 points
+        there and was held 46 mm up). reason_detail (logged by the server) says which; other
         failures stop as before."""
         if slip_monitor is None:
             return None
+        notes = {R_SLIP: "slipped while placing", R_TRACKS_LOST: "tracks lost while placing"}
 
         def placing(state):
             try:
                 return slip_monitor(state)
             except TaskFailure as failure:
-                if failure.reason != R_SLIP:
+                label = notes.get(failure.reason)
+                if label is None:
                     raise
-                if "slipped while placing" not in self._result.reason_detail:
-                    note = f"slipped while placing ({failure.detail})"
+                if label not in self._result.reason_detail:
+                    note = f"{label} ({failure.detail})"
                     detail = self._result.reason_detail
                     self._result.reason_detail = f"{detail}; {note}" if detail else note
                 return None

@@ -87,6 +87,7 @@ LawParams lawFromConfig(const Config& c, GraspMode mode) {
   p.contact_filter_tau = c.contact_filter_tau;
   p.free_windup_margin = c.free_windup_margin;
   p.max_reopen = c.max_reopen;
+  p.max_contact_width = c.max_contact_width;
   p.max_squeeze = c.max_squeeze;
   p.min_visible_points = c.min_visible_points;
   p.converge_window = c.converge_window;

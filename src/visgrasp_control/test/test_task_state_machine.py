@@ -294,42 +294,28 @@ def test_slip_after_lift_holds_the_object(tmp_path):
     assert world.gripper_calls[-1][0] == pytest.approx(0.08) and len(world.gripper_calls) == 1
 
 
+PLACING_FAULTS = {  # FakeWorld fault -> (reason when carried, reason_detail when placing)
+    "slip": ("slip_detected", "slipped while placing (scaling factor of the held object fell to"),
+    # a paper towel roll held still lost 2 of its 4 points in the place descent
+    "points_lost": ("tracks_lost", "tracks lost while placing (held object's points not tracked"),
+}
+
+
+@pytest.mark.parametrize("fault", sorted(PLACING_FAULTS))
 @pytest.mark.parametrize("phase", ["transport", "place"])
-def test_a_slip_while_placing_finishes_the_place(tmp_path, phase):
+def test_a_slip_or_lost_tracks_while_placing_finishes_the_place(tmp_path, fault, phase):
     world = FakeWorld()
-    world.slip_in_phase = phase
+    setattr(world, f"{fault}_in_phase", phase)
     task, _ = make_task(world, tmp_path)
     result = task.run(Goal("lettuce"))
+    carried_reason, placing_note = PLACING_FAULTS[fault]
     if phase == "transport":  # carried: stopped and held, as before
-        assert result.reason.startswith("slip_detected"), result.reason
+        assert result.reason.startswith(carried_reason), result.reason
         assert world.controller_calls[-1] == ("stop",) and len(world.gripper_calls) == 1
         return
-    # In the place descent the object is put down and let go, and the result says it slipped.
+    # In the place descent the object is put down and let go, and the result says why.
     assert result.success, result.reason
-    assert "slipped while placing (scaling factor of the held object fell to 0.800)" in (
-        result.reason_detail
-    )
-    phases = [p for p, _ in result.phases]
-    assert phases[-4:] == ["place", "release", "retreat", "done"]
-    assert world.gripper_calls[-1][0] == pytest.approx(0.08) and len(world.gripper_calls) == 2
-
-
-@pytest.mark.parametrize("phase", ["transport", "place"])
-def test_tracks_lost_while_placing_finishes_the_place(tmp_path, phase):
-    world = FakeWorld()
-    world.points_lost_in_phase = phase
-    task, _ = make_task(world, tmp_path)
-    result = task.run(Goal("lettuce"))
-    if phase == "transport":  # carried: stopped and held
-        assert result.reason.startswith("tracks_lost"), result.reason
-        assert world.controller_calls[-1] == ("stop",) and len(world.gripper_calls) == 1
-        return
-    # In the place descent a held object whose points were lost is put down all the same (a
-    # paper towel roll, held 6 mm below the pads, lost 2 of its 4 points there).
-    assert result.success, result.reason
-    assert "tracks lost while placing (held object's points not tracked for" in (
-        result.reason_detail
-    )
+    assert placing_note in result.reason_detail
     phases = [p for p, _ in result.phases]
     assert phases[-4:] == ["place", "release", "retreat", "done"]
     assert world.gripper_calls[-1][0] == pytest.approx(0.08) and len(world.gripper_calls) == 2

@@ -89,8 +89,8 @@ slip: {drop: 0.12, frames: 4,              # s_f fall = slip; a held soft ball s
 # (0: unchanged; never tighter than the controller's own bound, 0 there = none): a croissant held
 # at the first grasp's floor (25 %) was not lifted.
 # max_extra_squeeze (deformable): later grasps close at most this fraction beyond the narrowest
-# width the first one measured (controller w_min; a croissant held at 47 mm was closed to 23 mm),
-# and min_extra_squeeze: after contact they hold at least this much tighter than that width
+# width the first one measured in its slow lift (controller w_min; a croissant held at 47 mm was
+# closed to 23 mm), and min_extra_squeeze: after contact they hold at least this much tighter than that width
 # (controller max_contact_width; a croissant's second grasp reached its D_ref where it had slipped).
 regrasp: {attempts: 1, d_min_factor: 1.5, max_squeeze: 0.35, max_extra_squeeze: 0.15,
           min_extra_squeeze: 0.08}

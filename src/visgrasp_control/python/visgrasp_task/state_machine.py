@@ -378,7 +378,7 @@ class GraspMonitor:
         self.reference_scaling: float | None = None
         self.states_seen = 0
         self.dissimilarities: list[float] = []
-        self.narrowest_width = math.inf  # measured, while the law closed on the object
+        self.narrowest_width = math.inf  # measured in the slow lift (until_converged)
 
     def _new_state(self, state: GraspSnapshot | None) -> bool:
         if state is None or state.seq == self.last_seq:
@@ -753,7 +753,7 @@ class PickAndPlaceTask:
 
     def _set_regrasp_width_window(self, mode: int, held: float) -> None:
         """Deformable: a later grasp closes at most regrasp.max_extra_squeeze beyond the
-        narrowest width the first one measured while its law ran (`held`; inf when none) and,
+        narrowest width the first one measured in its slow lift (`held`; inf when none) and,
         after contact, holds at least regrasp.min_extra_squeeze tighter than it. A later
         grasp's contact can come late (a croissant's D barely rose), and the squeeze bound
         relative to it let one held at 47 mm be closed to 23 mm. Not the width it ended at:

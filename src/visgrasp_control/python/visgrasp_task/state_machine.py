@@ -764,16 +764,20 @@ class PickAndPlaceTask:
         once (from the first grasp) and restored at the end."""
         if mode != MODE_DEFORMABLE or not math.isfinite(held):
             return
-        extra = self.config.regrasp.max_extra_squeeze
-        if extra > 0 and "w_min" not in self._params_to_restore:
-            floor = held * (1.0 - extra)
-            if floor > self._controller_param("w_min"):
-                self._set_controller_param("w_min", floor)
-        tighter = self.config.regrasp.min_extra_squeeze
-        if tighter > 0 and "max_contact_width" not in self._params_to_restore:
-            cap = held * (1.0 - tighter)
+        regrasp = self.config.regrasp
+        floor_due = regrasp.max_extra_squeeze > 0 and "w_min" not in self._params_to_restore
+        cap_due = (
+            regrasp.min_extra_squeeze > 0 and "max_contact_width" not in self._params_to_restore
+        )
+        if not (floor_due or cap_due):
+            return
+        w_min = self._controller_param("w_min")  # the configured value, also after the set below
+        if floor_due and (floor := held * (1.0 - regrasp.max_extra_squeeze)) > w_min:
+            self._set_controller_param("w_min", floor)
+        if cap_due:
+            cap = held * (1.0 - regrasp.min_extra_squeeze)
             configured = self._controller_param("max_contact_width")
-            if cap > self._controller_param("w_min") and (configured <= 0 or cap < configured):
+            if cap > w_min and (configured <= 0 or cap < configured):
                 self._set_controller_param("max_contact_width", cap)
 
     def _controller_param(self, name: str) -> float:

@@ -64,7 +64,9 @@ rigid_contact_dwell: 7.0                  # [s] rigid: lift paused at gripper co
                                           # bottle slid out of a lifting hand pressed only by a
                                           # stalled move; in the sim the stop waits for the
                                           # stalled move's 5 s timeout: grasped 5.5 s after contact)
-min_converge_lift: 0.005                  # CONVERGED counts after this much slow lift
+min_converge_lift: 0.015                  # CONVERGED counts after this much slow lift (at
+                                          # 5 mm a croissant still lay on the table while the
+                                          # pads slid up it, and slid out in the lift or transport)
 empty_grasp_width: 0.012                 # closed this far after the grasp: nothing held
 min_points: 3
 converged_frames: 3

@@ -94,8 +94,10 @@ slip: {drop: 0.12, frames: 4,              # s_f fall = slip; a held soft ball s
 # width the first one measured in its slow lift (controller w_min; a croissant held at 47 mm was
 # closed to 23 mm), and min_extra_squeeze: after contact they hold at least this much tighter than that width
 # (controller max_contact_width; a croissant's second grasp reached its D_ref where it had slipped).
+# after_tracks_lost: lost tracks in the grasp phase (dwell, slow lift; the hand at most
+# grasp_lift_max up) are grasped again the same way (a can lost in the slow lift was let go).
 regrasp: {attempts: 1, d_min_factor: 1.5, max_squeeze: 0.35, max_extra_squeeze: 0.15,
-          min_extra_squeeze: 0.08}
+          min_extra_squeeze: 0.08, after_tracks_lost: true}
 # Calibration trial (the paper's upward trial): the controller's D_min ramps from start_d_min at
 # d_min_rate [1/s] while the arm lifts; D over the first `window` frames with s_f steady is D_min.
 calibration: {store_path: ~/.ros/visgrasp/calibration.json, window: 15, max_d_min: 500.0,

@@ -50,6 +50,7 @@ class FakeWorld:
         self.converge_after = 20  # frames of GRASPING before CONVERGED; None = never
         self.fault_after: int | None = None
         self.lose_points_after: int | None = None
+        self.lose_points_grasps = math.inf  # ... in this many grasps (controller starts)
         self.bad_frames: set[int] = set()  # frames reported as FAULT too_few_points
         self.slip_after_z: float | None = None  # s_f drops once the hand is this high ...
         self.slip_in_phase: str | None = None  # ... or in this task phase
@@ -209,7 +210,11 @@ class FakeWorld:
             phase = PHASE_GRASPING
             if self.converge_after is not None and self.frames >= self.converge_after:
                 phase = PHASE_CONVERGED
-            lost = self.lose_points_after is not None and self.frames >= self.lose_points_after
+            lost = (
+                self.lose_points_after is not None
+                and self.frames >= self.lose_points_after
+                and len(self.narrowest_per_grasp) <= self.lose_points_grasps
+            )
             if lost or self.frames in self.bad_frames:
                 phase, valid, status, fault = PHASE_FAULT, 1, "too_few_points", "fewer than 3"
             if self.fault_after is not None and self.frames >= self.fault_after:

@@ -256,7 +256,47 @@ def test_tracks_lost(tmp_path):
     world.lose_points_after = 5
     task, _ = make_task(world, tmp_path)
     result = task.run(Goal("lettuce"))
-    assert result.reason.startswith("tracks_lost")
+    assert result.reason.startswith("tracks_lost") and result.regrasps == 1
+    assert world.gripper_calls[-1][0] == pytest.approx(0.08)
+
+
+@pytest.mark.parametrize("mode", [MODE_DEFORMABLE, MODE_RIGID])
+def test_tracks_lost_in_the_slow_lift_are_grasped_again(tmp_path, mode):
+    world = FakeWorld()
+    world.lose_points_after, world.lose_points_grasps = 5, 1  # the second grasp keeps them
+    world.blocked_width = 0.05 if mode == MODE_RIGID else None
+    task, _ = make_task(world, tmp_path)
+    result = task.run(Goal("lettuce", mode_override=mode))
+    assert result.success and result.regrasps == 1, result.reason
+    assert "grasped again after: tracks_lost" in result.reason_detail
+    phases = [p for p, _ in result.phases]
+    assert phases[phases.index("regrasp") - 1 : phases.index("regrasp") + 3] == [
+        "grasp",
+        "regrasp",
+        "detect",
+        "grasp",
+    ]
+    # Opened, back down, and a new grasp from open with the firmer D_min.
+    starts = [call[3] for call in world.controller_calls if call[0] == "start"]
+    assert starts == pytest.approx([10.0, 15.0])
+
+
+def test_tracks_lost_in_the_slow_lift_end_the_goal_without_after_tracks_lost(tmp_path):
+    world = FakeWorld()
+    world.lose_points_after, world.lose_points_grasps = 5, 1
+    task, _ = make_task(world, tmp_path, regrasp={"after_tracks_lost": False})
+    result = task.run(Goal("lettuce"))
+    assert result.reason.startswith("tracks_lost") and result.regrasps == 0
+    assert world.gripper_calls[-1][0] == pytest.approx(0.08)
+
+
+def test_tracks_lost_after_the_slow_lift_are_no_reason_to_grasp_again(tmp_path):
+    world = FakeWorld()
+    world.points_lost_in_phase = "transport"
+    task, _ = make_task(world, tmp_path)
+    result = task.run(Goal("lettuce"))
+    assert result.reason.startswith("tracks_lost") and result.regrasps == 0
+    assert world.controller_calls[-1] == ("stop",) and len(world.gripper_calls) == 1
 
 
 def test_single_bad_frames_are_tolerated(tmp_path):
@@ -821,6 +861,8 @@ def test_config_errors():
         config_from_dict({"min_points": 2})
     with pytest.raises(ConfigError, match="center_axes"):
         config_from_dict({"center_axes": "pads"})
+    with pytest.raises(ConfigError, match="regrasp.after_tracks_lost must be true or false"):
+        config_from_dict({"regrasp": {"after_tracks_lost": "false"}})  # bool("false") is True
     with pytest.raises(ConfigError, match="behind_d_ratio"):
         config_from_dict({"slip": {"behind_d_ratio": 0.5}})
     with pytest.raises(ConfigError, match="regrasp.attempts"):

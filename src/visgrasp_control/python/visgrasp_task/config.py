@@ -97,6 +97,8 @@ class RegraspParams:
     # Deformable: ... and hold at least this fraction tighter than it (the controller's
     # max_contact_width, set for them); 0 = no such cap. Below max_extra_squeeze.
     min_extra_squeeze: float = 0.0
+    # Lost tracks in the grasp phase (dwell and slow lift) count as a slip there: grasp again.
+    after_tracks_lost: bool = True
 
 
 @dataclass
@@ -322,6 +324,10 @@ def _apply(target, values: dict, prefix: str) -> None:
             if not isinstance(value, dict):
                 raise ConfigError(f"{prefix}{key} must be a map")
             _apply(current, value, f"{prefix}{key}.")
+        elif isinstance(current, bool):
+            if not isinstance(value, bool):
+                raise ConfigError(f"{prefix}{key} must be true or false, got {value!r}")
+            setattr(target, key, value)
         else:
             try:
                 setattr(target, key, type(current)(value))

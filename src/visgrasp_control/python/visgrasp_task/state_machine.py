@@ -694,10 +694,11 @@ class PickAndPlaceTask:
                 self._lift(pick, slip_monitor)
                 break
             except TaskFailure as failure:
-                if failure.reason != R_SLIP or self._result.regrasps >= config.regrasp.attempts:
+                if not self._may_grasp_again(failure):
                     raise
                 slipped = str(failure)
-            # Slipped while lifting off: let go, back down and grasp again, firmer.
+            # Slipped while lifting off (or lost in the slow lift): let go, back down and grasp
+            # again, firmer.
             self._release_for_regrasp(pick)
             d_min *= config.regrasp.d_min_factor
             self._set_regrasp_squeeze_bound()
@@ -706,6 +707,19 @@ class PickAndPlaceTask:
             self._result.d_min = d_min
             self._result.reason_detail = f"grasped again after: {slipped}"
         self._transport_and_place(place, pick, height, slip_monitor)
+
+    def _may_grasp_again(self, failure: TaskFailure) -> bool:
+        """A slip in the slow lift or the lift off the table, and (regrasp.after_tracks_lost)
+        lost tracks in the grasp phase: the hand is at most grasp_lift_max up there, and the
+        failure would open the fingers anyway (a can whose points were all lost in the slow
+        lift, 18 mm of slip, was let go and the goal ended tracks_lost)."""
+        regrasp = self.config.regrasp
+        if self._result.regrasps >= regrasp.attempts:
+            return False
+        if failure.reason == R_SLIP:
+            return True
+        lost_in_grasp = failure.reason == R_TRACKS_LOST and self._phase == "grasp"
+        return lost_in_grasp and regrasp.after_tracks_lost
 
     def _start_grasp(self, prompt: str, mode: int, object_text: str, d_min: float) -> GraspMonitor:
         """Arms the controller (from open), starts perception; phase grasp with a new monitor."""

@@ -731,6 +731,36 @@ def test_calibration_fails_when_the_object_is_not_lifted(tmp_path):
 def test_calibration_ramp_rejects_bad_parameters():
     with pytest.raises(ConfigError, match="d_min_rate"):
         config_from_dict({"calibration": {"d_min_rate": 0.0}})
+    for bad in (-0.001, 0.05, float("nan")):  # grasp_lift_max is 0.05
+        with pytest.raises(ConfigError, match="calibration.min_lift"):
+            config_from_dict({"calibration": {"min_lift": bad}})
+        with pytest.raises(ConfigError, match="min_converge_lift"):
+            config_from_dict({"min_converge_lift": bad})
+
+
+@pytest.mark.parametrize("min_lift", [0.005, 0.03])
+def test_calibration_window_starts_after_its_own_min_lift(tmp_path, min_lift):
+    """The trial's window counts after calibration.min_lift of lift, whatever
+    min_converge_lift (grasping) is."""
+    world = FakeWorld()
+    world.dissimilarity = 14.0
+    task, _ = make_task(
+        world, tmp_path, min_converge_lift=0.045, calibration={"min_lift": min_lift}
+    )
+    heights = []
+    original = task._set_controller_param
+
+    def record(name, value, reason=None):
+        heights.append(world.hand.position[2])
+        return original(name, value) if reason is None else original(name, value, reason)
+
+    task._set_controller_param = record
+    result = task.run(Goal("mozzarella", calibrate=True))
+    assert result.success, result.reason
+    # The ramp stops when the window is found: its last step (every ramp_period, 0.2 s) is
+    # within a step of min_lift above the grasp pose.
+    risen = max(heights) - HAND_Z
+    assert min_lift - 0.003 <= risen < min_lift + 0.003, risen
 
 
 def test_calibration_fails_when_d_does_not_settle(tmp_path):

@@ -75,6 +75,7 @@ class CalibrationParams:
     d_min_rate: float = 1.5  # ... at this rate [1/s] (D_ref grows safety_factor times faster)
     ramp_period: float = 0.2  # [s] between D_min updates
     lift_sf_spread: float = 0.01  # s_f spread over the window while lifting = object follows
+    min_lift: float = 0.005  # [m] of trial lift before the window counts (not min_converge_lift)
 
 
 @dataclass
@@ -225,6 +226,12 @@ class TaskConfig:
         self.hand_orientation = list(Pose([0, 0, 0], self.hand_orientation).orientation)
         if self.lift_height < self.grasp_lift_max:
             raise ConfigError("lift_height must be at least grasp_lift_max")
+        for name, value in (
+            ("min_converge_lift", self.min_converge_lift),
+            ("calibration.min_lift", self.calibration.min_lift),
+        ):
+            if not (math.isfinite(value) and 0 <= value < self.grasp_lift_max):
+                raise ConfigError(f"{name} must be in [0, grasp_lift_max), got {value}")
         for name in ("max_center_offset", "locate_baseline"):
             value = getattr(self, name)
             if not (math.isfinite(value) and 0 < value < 0.5):

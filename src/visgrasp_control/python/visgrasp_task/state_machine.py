@@ -1141,7 +1141,7 @@ class PickAndPlaceTask:
             closed = fingers.update(now, state)
             recent.append((state.scaling_factor, state.dissimilarity))
             pose = io.hand_pose() or self._last_command
-            if not (closed and pose.position[2] - start_z >= config.min_converge_lift):
+            if not (closed and pose.position[2] - start_z >= params.min_lift):
                 return None
             scaling = [sf for sf, _ in recent]
             if len(recent) < params.window or max(scaling) - min(scaling) > params.lift_sf_spread:

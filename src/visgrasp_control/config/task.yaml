@@ -100,8 +100,7 @@ regrasp: {attempts: 1, d_min_factor: 1.5, max_squeeze: 0.35, max_extra_squeeze: 
           min_extra_squeeze: 0.08, after_tracks_lost: true}
 # Calibration trial (the paper's upward trial): the controller's D_min ramps from start_d_min at
 # d_min_rate [1/s] while the arm lifts; D over the first `window` frames with s_f steady, after
-# min_lift [m] of lift (its own gate, not min_converge_lift: with 15 mm no trial in the sim
-# ended placed, README), is D_min.
+# min_lift [m] of lift (its own gate, not the grasp's min_converge_lift), is D_min.
 calibration: {store_path: ~/.ros/visgrasp/calibration.json, window: 15, max_d_min: 500.0,
               max_relative_spread: 0.25, timeout: 6.0, start_d_min: 0.5, d_min_rate: 1.5,
               ramp_period: 0.2, lift_sf_spread: 0.01, min_lift: 0.005}

@@ -747,19 +747,20 @@ def test_calibration_window_starts_after_its_own_min_lift(tmp_path, min_lift):
     task, _ = make_task(
         world, tmp_path, min_converge_lift=0.045, calibration={"min_lift": min_lift}
     )
-    heights = []
-    original = task._set_controller_param
+    ramp_heights = []  # hand z at each D_min ramp step (None = the restore after the trial)
+    set_param = world.controller_set_param
 
-    def record(name, value, reason=None):
-        heights.append(world.hand.position[2])
-        return original(name, value) if reason is None else original(name, value, reason)
+    def recording_set_param(name, value):
+        if name == "d_min" and value is not None:
+            ramp_heights.append(world.hand.position[2])
+        return set_param(name, value)
 
-    task._set_controller_param = record
+    world.controller_set_param = recording_set_param
     result = task.run(Goal("mozzarella", calibrate=True))
     assert result.success, result.reason
     # The ramp stops when the window is found: its last step (every ramp_period, 0.2 s) is
     # within a step of min_lift above the grasp pose.
-    risen = max(heights) - HAND_Z
+    risen = max(ramp_heights) - HAND_Z
     assert min_lift - 0.003 <= risen < min_lift + 0.003, risen
 
 

@@ -74,6 +74,10 @@ hold_after_converged: true             # law stopped (width held) after converge
 default_d_min: 10.0                       # the paper's D_min
 prior_path: ""                            # set by the launch files to config/dmin_prior.json
 
+# [m/s^2] each motion speeds up from rest and slows to rest at this (trapezoidal profile).
+# Speed steps jerked held objects: the sim's 80 ms pose filter turned the lift -> transport
+# step into ~1.2 m/s^2, and a croissant and a paper towel roll slid out 0.3-0.5 s into it.
+acceleration: 0.25
 speeds: {approach: 0.15, descend: 0.06, grasp_lift: 0.005, lift: 0.04, transport: 0.10,
          place: 0.04, retreat: 0.10}
 timeouts: {service: 5.0, stiffness: 30.0, gripper: 8.0, perception_start: 30.0, locate: 3.0,
@@ -90,13 +94,15 @@ slip: {drop: 0.12, frames: 4,              # s_f fall = slip; a held soft ball s
 # with slip_detected). Grasps after the first use the controller's max_squeeze = max_squeeze
 # (0: unchanged; never tighter than the controller's own bound, 0 there = none): a croissant held
 # at the first grasp's floor (25 %) was not lifted.
-# max_extra_squeeze (deformable): later grasps close at most this fraction beyond the narrowest
-# width the first one measured in its slow lift (controller w_min; a croissant held at 47 mm was
-# closed to 23 mm), and min_extra_squeeze: after contact they hold at least this much tighter than that width
-# (controller max_contact_width; a croissant's second grasp reached its D_ref where it had slipped).
+# max_extra_squeeze (deformable): a later grasp closes at most this fraction beyond the narrowest
+# width the grasp before measured in its slow lift (controller w_min; a croissant held at 47 mm
+# was closed to 23 mm), and min_extra_squeeze: after contact it holds at least this much tighter
+# than that width (controller max_contact_width; a croissant's second grasp reached its D_ref
+# where it had slipped). The window only moves tighter. attempts 2: croissants held by a second
+# grasp at the first window's cap stayed behind or slid out again (3 of 4 croissant failures).
 # after_tracks_lost: lost tracks in the grasp phase (dwell, slow lift; the hand at most
 # grasp_lift_max up) are grasped again the same way (a can lost in the slow lift was let go).
-regrasp: {attempts: 1, d_min_factor: 1.5, max_squeeze: 0.35, max_extra_squeeze: 0.15,
+regrasp: {attempts: 2, d_min_factor: 1.5, max_squeeze: 0.35, max_extra_squeeze: 0.15,
           min_extra_squeeze: 0.08, after_tracks_lost: true}
 # Calibration trial (the paper's upward trial): the controller's D_min ramps from start_d_min at
 # d_min_rate [1/s] while the arm lifts; D over the first `window` frames with s_f steady, after

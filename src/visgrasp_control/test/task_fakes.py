@@ -32,6 +32,7 @@ class FakeWorld:
         self.hand = Pose([0.3, 0.0, 0.4], [1.0, 0.0, 0.0, 0.0])
         self.width = 0.03
         self.commands: list[Pose] = []
+        self.command_phases: list[str] = []  # the task phase of each command
         self.gripper_calls: list[tuple[float, float]] = []
         self.controller_calls: list[tuple] = []
         self.phase_log: list[str] = []
@@ -64,6 +65,7 @@ class FakeWorld:
         self.squeeze_limited = False  # reported by the fake controller in every state
         self.dissimilarity = 62.0  # >= 0.8 x the reference 75: the dwell ends on settling
         self.closed_width = 0.02
+        self.closed_width_per_grasp: list[float] = []  # overrides closed_width, grasp by grasp
         self.blocked_width: float | None = None  # measured width stops here; the law closes on
         self.grasped_after: int | None = 30  # frames from contact (rigid) to the grasp's success
         self.contact_frames = 0
@@ -110,6 +112,7 @@ class FakeWorld:
     def command_pose(self, pose):
         assert all(math.isfinite(v) for v in pose.position)
         self.commands.append(pose)
+        self.command_phases.append(self.phase_log[-1] if self.phase_log else "")
         stalled = self.stall_in_phase is not None and self.phase_log[-1:] == [self.stall_in_phase]
         if self.hand_follows and not stalled:
             self.hand = pose
@@ -220,7 +223,10 @@ class FakeWorld:
             if self.fault_after is not None and self.frames >= self.fault_after:
                 phase, status, fault = PHASE_FAULT, "law_error", "law diverged"
             if phase == PHASE_GRASPING:
-                self.width = max(self.closed_width, self.width - 0.001)
+                grasp = len(self.narrowest_per_grasp) - 1
+                per_grasp = self.closed_width_per_grasp
+                closed = per_grasp[grasp] if grasp < len(per_grasp) else self.closed_width
+                self.width = max(closed, self.width - 0.001)
             self.controller_phase = phase
             measured = max(self.width, self.blocked_width or 0.0)
             self.narrowest_per_grasp[-1] = min(self.narrowest_per_grasp[-1], measured)

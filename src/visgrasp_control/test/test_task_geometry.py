@@ -65,6 +65,41 @@ def test_straight_line_speed_and_end():
         straight_line(start, goal, speed=0.0, rate_hz=50)
 
 
+def speeds_along(points, start, rate_hz):
+    positions = np.array([start.position] + [p.position for p in points])
+    return np.linalg.norm(np.diff(positions, axis=0), axis=1) * rate_hz
+
+
+def test_straight_line_starts_and_ends_at_rest_within_its_acceleration():
+    start, goal = Pose([0, 0, 0]), Pose([0, 0.12, 0])
+    points = straight_line(start, goal, speed=0.1, rate_hz=50, acceleration=0.25)
+    assert np.allclose(points[-1].position, goal.position)
+    speeds = speeds_along(points, start, 50)
+    assert speeds.max() == pytest.approx(0.1)
+    # 0.4 s up to speed and 0.4 s down: 1.2 s at 0.1 m/s plus 0.4 s.
+    assert len(points) == 80
+    changes = np.abs(np.diff(np.concatenate([[0.0], speeds, [0.0]]))) * 50
+    assert changes.max() <= 0.25 + 1e-9
+    assert speeds[0] < 0.01 and speeds[-1] < 0.01
+    # Constant speed (the old profile) jumps to 0.1 m/s in one 20 ms step: 5 m/s^2.
+    flat = speeds_along(straight_line(start, goal, 0.1, 50), start, 50)
+    assert flat[0] == pytest.approx(0.1) and len(flat) == 60
+
+
+def test_short_straight_line_is_a_triangle_below_its_speed():
+    start, goal = Pose([0, 0, 0]), Pose([0.01, 0, 0])
+    points = straight_line(start, goal, speed=0.1, rate_hz=50, acceleration=0.25)
+    assert np.allclose(points[-1].position, goal.position)
+    assert speeds_along(points, start, 50).max() <= np.sqrt(0.25 * 0.01) + 1e-9
+    assert len(straight_line(start, start, 0.1, 50, 0.25)) == 1  # already there
+
+
+@pytest.mark.parametrize("acceleration", [0.0, -1.0, float("nan")])
+def test_straight_line_rejects_bad_acceleration(acceleration):
+    with pytest.raises(ValueError, match="acceleration"):
+        straight_line(Pose([0, 0, 0]), Pose([0, 0, 0.1]), 0.05, 50, acceleration)
+
+
 def looking_down_from(position):
     camera = np.eye(4)
     camera[:3, :3] = quaternion_to_matrix([1, 0, 0, 0])  # optical z pointing down

@@ -72,6 +72,24 @@ def test_full_sequence_places_object(tmp_path):
     assert all(abs(abs(c.orientation[0]) - 1.0) < 1e-9 for c in world.commands)
 
 
+@pytest.mark.parametrize("acceleration", [0.25, 1.0])
+def test_a_held_object_is_carried_without_speed_steps(tmp_path, acceleration):
+    """Lift, transport and place start and end at rest (a croissant slid out 0.3 s into a
+    transport that stepped to 0.1 m/s)."""
+    world = FakeWorld()
+    task, _ = make_task(world, tmp_path, acceleration=acceleration)
+    assert task.run(Goal("Lettuce")).success
+    carried = [
+        pose.position
+        for pose, phase in zip(world.commands, world.command_phases, strict=True)
+        if phase in ("lift", "transport", "place")
+    ]
+    velocities = np.diff(np.array(carried), axis=0) * task.config.rate_hz
+    changes = np.linalg.norm(np.diff(velocities, axis=0), axis=1) * task.config.rate_hz
+    assert changes.max() <= acceleration * 1.01
+    assert np.linalg.norm(velocities, axis=1).max() == pytest.approx(0.08, rel=0.01)
+
+
 def test_slow_lift_during_grasp(tmp_path):
     world = FakeWorld()
     world.converge_after = 45  # 1.5 s at 30 FPS
@@ -479,6 +497,32 @@ def test_regrasp_holds_at_least_min_extra_squeeze_tighter_than_the_first_grasp(t
     task, _ = make_task(world, tmp_path, regrasp={"attempts": 1, "min_extra_squeeze": 0.08})
     assert task.run(Goal("lettuce")).regrasps == 1
     assert not [c for c in world.controller_calls if c[0] == "set_max_contact_width"]
+
+
+@pytest.mark.parametrize(
+    ("closed", "moved"), [([0.05, 0.044, 0.04], True), ([0.05, 0.055, 0.04], False)]
+)
+def test_a_third_grasp_moves_the_width_window_on_only_tighter(tmp_path, closed, moved):
+    """A croissant held by its second grasp at the first window's cap stayed behind again: the
+    third grasp's window comes from the second grasp's narrowest width, never a looser one."""
+    world = FakeWorld()
+    world.converge_after = None
+    world.squeeze_limited = True
+    world.slip_after_z = HAND_Z + 0.006  # just past min_converge_lift: never held
+    world.closed_width_per_grasp = closed
+    regrasp = {"attempts": 2, "max_extra_squeeze": 0.15, "min_extra_squeeze": 0.08}
+    task, _ = make_task(world, tmp_path, regrasp=regrasp)
+    result = task.run(Goal("lettuce"))
+    assert result.regrasps == 2 and "stayed behind" in result.reason, result.reason
+    first, second = world.narrowest_per_grasp[:2]
+    assert (first, second) == pytest.approx(closed[:2])
+    for name, share in (("w_min", 0.85), ("max_contact_width", 0.92)):
+        sets = [c[1] for c in world.controller_calls if c[0] == f"set_{name}"]
+        expected = [share * first] + ([share * second] if moved else [])
+        assert sets == [*map(pytest.approx, expected), None]  # restored at the end
+    starts = [i for i, c in enumerate(world.controller_calls) if c[0] == "start"]
+    floors = [i for i, c in enumerate(world.controller_calls) if c[0] == "set_w_min"]
+    assert starts[0] < floors[0] < starts[1] and (not moved or starts[1] < floors[1] < starts[2])
 
 
 @pytest.mark.parametrize(
@@ -1073,6 +1117,9 @@ def test_slip_watch_catches_a_slide_that_carries_points_off_the_image():
     assert seq == 8  # the 4th shrunk full frame
     with pytest.raises(ConfigError, match="shift_min_points"):
         config_from_dict({"slip": {"shift_min_points": -1}})
+    for acceleration in (0.0, float("inf")):
+        with pytest.raises(ConfigError, match="acceleration"):
+            config_from_dict({"acceleration": acceleration})
 
 
 def test_shipped_task_yaml_is_a_valid_config():

@@ -159,6 +159,8 @@ class TaskConfig:
     place_clearance: float = 0.003  # release this much above the place pose
     retreat_height: float = 0.10
     rate_hz: float = 50.0  # equilibrium pose stream
+    # [m/s^2] every motion starts and ends at rest (trapezoidal speed profile).
+    acceleration: float = 0.25
     position_tolerance: float = 0.01
     # Deformable mode: the arm stays still while the law closes the fingers on the object (the
     # hand needs ~1 s per command), until the measured width has settled; then the slow lift.
@@ -240,6 +242,8 @@ class TaskConfig:
             raise ConfigError(
                 f"locate_min_parallax must be in (0, 1) rad, got {self.locate_min_parallax}"
             )
+        if not (math.isfinite(self.acceleration) and self.acceleration > 0):
+            raise ConfigError(f"acceleration must be positive [m/s^2], got {self.acceleration}")
         if not (self.rate_hz > 0 and self.position_tolerance > 0):
             raise ConfigError("rate_hz and position_tolerance must be positive")
         if self.grasp_method not in GRASP_METHODS:

@@ -162,16 +162,41 @@ def tcp_of_hand(hand: Pose, tcp_offset: float) -> np.ndarray:
     return hand.position + hand.matrix()[:3, :3] @ [0.0, 0.0, tcp_offset]
 
 
-def straight_line(start: Pose, goal: Pose, speed: float, rate_hz: float) -> list[Pose]:
-    """Waypoints from start (excluded) to goal (included) at speed [m/s], sampled at rate_hz."""
+def straight_line(
+    start: Pose, goal: Pose, speed: float, rate_hz: float, acceleration: float = math.inf
+) -> list[Pose]:
+    """Waypoints from start (excluded) to goal (included), sampled at rate_hz, with a trapezoidal
+    speed profile: from rest up to `speed` [m/s] at `acceleration` [m/s^2], and back to rest at
+    the goal (a triangle where the line is too short to reach `speed`; inf = constant speed)."""
     if not (speed > 0 and math.isfinite(speed)):
         raise ValueError(f"speed must be positive, got {speed}")
     if not (rate_hz > 0 and math.isfinite(rate_hz)):
         raise ValueError(f"rate must be positive, got {rate_hz}")
+    if not acceleration > 0:  # also NaN
+        raise ValueError(f"acceleration must be positive, got {acceleration}")
     # Rotation is paced as if 1 rad took as long as 0.1 m.
     length = max(start.distance_to(goal), 0.1 * start.angle_to(goal))
-    steps = max(1, int(math.ceil(length / speed * rate_hz)))
-    return [interpolate(start, goal, (i + 1) / steps) for i in range(steps)]
+    peak = min(speed, math.sqrt(acceleration * length))
+    ramp_time = peak / acceleration  # 0 for an infinite acceleration
+    ramp_length = 0.5 * peak * ramp_time
+    cruise_time = (length - 2.0 * ramp_length) / peak if length > 0 else 0.0
+    duration = 2.0 * ramp_time + cruise_time
+    steps = max(1, int(math.ceil(duration * rate_hz - 1e-9)))
+
+    def travelled(t: float) -> float:
+        if t >= duration:
+            return length
+        if t < ramp_time:
+            return 0.5 * acceleration * t * t
+        if t <= ramp_time + cruise_time:
+            return ramp_length + peak * (t - ramp_time)
+        remaining = duration - t
+        return length - 0.5 * acceleration * remaining * remaining
+
+    if length <= 0:
+        return [interpolate(start, goal, 1.0)]
+    fractions = [travelled(duration * (i + 1) / steps) / length for i in range(steps)]
+    return [interpolate(start, goal, fraction) for fraction in fractions]
 
 
 def pixel_ray(pixel_xy, camera_matrix: np.ndarray, camera_in_world: np.ndarray):

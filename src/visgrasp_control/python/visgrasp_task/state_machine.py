@@ -509,7 +509,8 @@ class PickAndPlaceTask:
             raise TaskFailure(R_WORKSPACE, message, release=False)
         start = self.io.hand_pose() or self._last_command
         period = 1.0 / self.config.rate_hz
-        for waypoint in straight_line(start, goal, speed, self.config.rate_hz):
+        line = straight_line(start, goal, speed, self.config.rate_hz, self.config.acceleration)
+        for waypoint in line:
             self._check_interrupts()
             self.io.command_pose(waypoint)
             self._moved = True
@@ -577,6 +578,7 @@ class PickAndPlaceTask:
     def run(self, goal: Goal) -> TaskResult:
         self._result = TaskResult()
         self._controller_active = self._perception_active = self._moved = False
+        self._regrasp_window: dict[str, float] = {}  # w_min, max_contact_width set this goal
         self._deadline = self.io.now() + self.config.timeouts.total
         try:
             self._run(goal)
@@ -766,33 +768,34 @@ class PickAndPlaceTask:
         self._set_controller_param("max_squeeze", bound)
 
     def _set_regrasp_width_window(self, mode: int, held: float) -> None:
-        """Deformable: a later grasp closes at most regrasp.max_extra_squeeze beyond the
-        narrowest width the first one measured in its slow lift (`held`; inf when none) and,
+        """Deformable: the next grasp closes at most regrasp.max_extra_squeeze beyond the
+        narrowest width the grasp before measured in its slow lift (`held`; inf when none) and,
         after contact, holds at least regrasp.min_extra_squeeze tighter than it. A later
         grasp's contact can come late (a croissant's D barely rose), and the squeeze bound
         relative to it let one held at 47 mm be closed to 23 mm. Not the width it ended at:
         a croissant squeezed to 44 mm that the law re-opened to 47.6 mm as it stayed behind was
         then held at 40.5 mm by the second grasp and slid out again. The cap: D of a second
         grasp is measured from a new G0, and a croissant's reached the raised D_ref at the width
-        the first grasp slipped at. Through the controller's w_min and max_contact_width, set
-        once (from the first grasp) and restored at the end."""
+        the first grasp slipped at. A third grasp moves the window on from the second's width
+        (a croissant held at the first window's cap, 38.4 mm, stayed behind again); it only
+        ever moves tighter. Through the controller's w_min and max_contact_width, restored at
+        the end."""
         if mode != MODE_DEFORMABLE or not math.isfinite(held):
             return
-        regrasp = self.config.regrasp
-        floor_due = regrasp.max_extra_squeeze > 0 and "w_min" not in self._params_to_restore
-        cap_due = (
-            regrasp.min_extra_squeeze > 0 and "max_contact_width" not in self._params_to_restore
-        )
-        if not (floor_due or cap_due):
-            return
-        w_min = self._controller_param("w_min")  # the configured value, also after the set below
-        if floor_due and (floor := held * (1.0 - regrasp.max_extra_squeeze)) > w_min:
-            self._set_controller_param("w_min", floor)
-        if cap_due:
+        regrasp, window = self.config.regrasp, self._regrasp_window
+        w_min = self._controller_param("w_min")  # the configured value, also after a set
+        if regrasp.max_extra_squeeze > 0:
+            floor = max(held * (1.0 - regrasp.max_extra_squeeze), w_min)
+            if floor < window.get("w_min", math.inf) and (floor > w_min or "w_min" in window):
+                self._set_controller_param("w_min", floor)
+                window["w_min"] = floor
+        if regrasp.min_extra_squeeze > 0:
             cap = held * (1.0 - regrasp.min_extra_squeeze)
             configured = self._controller_param("max_contact_width")
-            if cap > w_min and (configured <= 0 or cap < configured):
+            looser = configured > 0 and cap >= configured
+            if cap > w_min and not looser and cap < window.get("max_contact_width", math.inf):
                 self._set_controller_param("max_contact_width", cap)
+                window["max_contact_width"] = cap
 
     def _controller_param(self, name: str) -> float:
         value = self.io.controller_get_param(name)

@@ -470,7 +470,8 @@ class GraspMonitor:
         else:
             why = ""
         detail = (
-            f"the object stayed behind in the slow lift (s_f {sf:.3f}, D {d:.0f}/{d_ref:.0f}{why})"
+            f"the object stayed behind in the slow lift (s_f {sf:.3f}, D {d:.0f}/{d_ref:.0f}"
+            f"{why})"
         )
         self.behind.update(too_low, detail)
         if state.phase == PHASE_CONVERGED:

@@ -66,7 +66,6 @@ class FakeWorld:
         self.dissimilarity = 62.0  # >= 0.8 x the reference 75: the dwell ends on settling
         self.closed_width = 0.02
         self.closed_width_per_grasp: list[float] = []  # overrides closed_width, grasp by grasp
-        self.tightens_above_z: float | None = None  # the law closes on while the hand is higher
         self.blocked_width: float | None = None  # measured width stops here; the law closes on
         self.grasped_after: int | None = 30  # frames from contact (rigid) to the grasp's success
         self.contact_frames = 0
@@ -227,11 +226,7 @@ class FakeWorld:
                 grasp = len(self.narrowest_per_grasp) - 1
                 per_grasp = self.closed_width_per_grasp
                 closed = per_grasp[grasp] if grasp < len(per_grasp) else self.closed_width
-                tightens = self.tightens_above_z is not None
-                if self.width > closed or not tightens:
-                    self.width = max(closed, self.width - 0.001)
-                elif self.hand.position[2] > self.tightens_above_z:
-                    self.width = max(0.0, self.width - 0.001 / 30.0)  # 1 mm/s at 30 FPS
+                self.width = max(closed, self.width - 0.001)
             self.controller_phase = phase
             measured = max(self.width, self.blocked_width or 0.0)
             self.narrowest_per_grasp[-1] = min(self.narrowest_per_grasp[-1], measured)

@@ -636,20 +636,9 @@ def test_object_left_behind_in_the_slow_lift_is_grasped_again(tmp_path):
     assert world.controller_calls[-1] == ("stop",)
     # D near D_ref: the law is still tightening on the receding object, no verdict.
     world = left_behind_world(80.0)
-    world.closed_width, world.tightens_above_z = 0.04, HAND_Z  # then 1 mm/s narrower
     task, _ = make_task(world, tmp_path, timeouts=timeouts)
     result = task.run(Goal("lettuce"))
     assert result.success and result.regrasps == 0, result.reason
-    # The same, but the fingers no longer close (the law at D_ref): it cannot catch it, a slip.
-    world = left_behind_world(80.0)
-    task, _ = make_task(world, tmp_path, timeouts=timeouts, regrasp={"attempts": 0})
-    result = task.run(Goal("lettuce"))
-    assert result.reason.startswith("slip_detected: the object stayed behind in the slow lift")
-    assert "fingers closed 0.0 mm in 1.0 s" in result.reason, result.reason
-    world = left_behind_world(80.0)
-    slip = {"behind_min_closing": 0.0}  # off: no verdict
-    task, _ = make_task(world, tmp_path, timeouts=timeouts, slip=slip)
-    assert task.run(Goal("lettuce")).regrasps == 0
     # The same, but the law is held at its squeeze floor: it can tighten no more, a slip.
     world = left_behind_world(80.0)
     world.squeeze_limited = True
@@ -951,12 +940,6 @@ def test_config_errors():
         config_from_dict({"regrasp": {"after_tracks_lost": "false"}})  # bool("false") is True
     with pytest.raises(ConfigError, match="behind_d_ratio"):
         config_from_dict({"slip": {"behind_d_ratio": 0.5}})
-    for slip in ({"behind_min_closing": -0.001}, {"behind_min_closing": float("nan")}):
-        with pytest.raises(ConfigError, match="behind_min_closing"):
-            config_from_dict({"slip": slip})
-    for window in (0.0, 11.0):
-        with pytest.raises(ConfigError, match="behind_window"):
-            config_from_dict({"slip": {"behind_window": window}})
     with pytest.raises(ConfigError, match="regrasp.attempts"):
         config_from_dict({"regrasp": {"attempts": -1}})
     with pytest.raises(ConfigError, match="regrasp.d_min_factor"):

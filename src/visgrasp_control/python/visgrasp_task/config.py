@@ -52,10 +52,6 @@ class SlipDetection:
     frames: int = 4  # consecutive frames beyond the drop
     # In the slow lift, s_f below 1 - drop with D above this x D_ref: the object stays behind.
     behind_d_ratio: float = 1.5
-    # ... or with the fingers commanded less than behind_min_closing [m] narrower over the last
-    # behind_window [s]: the law is not closing on the receding object (0 = off).
-    behind_min_closing: float = 0.0005
-    behind_window: float = 1.0
     # Held object (law stopped): scaling per image axis, the least shrunk one counts; an axis
     # whose reference extent is below this share of the other's is left out.
     axis_min_share: float = 0.25
@@ -273,11 +269,6 @@ class TaskConfig:
             raise ConfigError("slip.drop must be in (0, 1)")
         if not (math.isfinite(self.slip.behind_d_ratio) and self.slip.behind_d_ratio >= 1):
             raise ConfigError("slip.behind_d_ratio must be >= 1")
-        closing, window = self.slip.behind_min_closing, self.slip.behind_window
-        if not (math.isfinite(closing) and 0 <= closing < 0.01):
-            raise ConfigError(f"slip.behind_min_closing must be in [0, 0.01) m, got {closing}")
-        if not (math.isfinite(window) and 0 < window <= 10):
-            raise ConfigError(f"slip.behind_window must be in (0, 10] s, got {window}")
         if not (0 < self.slip.axis_min_share <= 1):
             raise ConfigError("slip.axis_min_share must be in (0, 1]")
         if not (math.isfinite(self.slip.max_shift) and self.slip.max_shift > 0):

@@ -140,57 +140,32 @@ def image_shift(reference: np.ndarray, points: np.ndarray, spread: float) -> flo
     return shift / spread
 
 
-class RecentValues:
-    """(time, value) samples over the last `seconds`, plus the newest one before them."""
-
-    def __init__(self, seconds: float):
-        self.seconds = seconds
-        self.samples: collections.deque[tuple[float, float]] = collections.deque()
-
-    def add(self, now: float, value: float) -> None:
-        samples, start = self.samples, now - self.seconds
-        samples.append((now, value))
-        while len(samples) > 1 and samples[1][0] < start:
-            samples.popleft()
-
-    def clear(self) -> None:
-        self.samples.clear()
-
-    def window_values(self) -> list[float] | None:
-        """The values of the last `seconds`; None until the samples span that long."""
-        if not self.samples:
-            return None
-        start = self.samples[-1][0] - self.seconds
-        if self.samples[0][0] > start:
-            return None
-        return [value for time, value in self.samples if time >= start]
-
-    def change(self) -> float | None:
-        """Newest value minus the one `seconds` before it; None until the samples span that."""
-        if not self.samples or self.samples[0][0] > self.samples[-1][0] - self.seconds:
-            return None
-        return self.samples[-1][1] - self.samples[0][1]
-
-
 class FingerWatch:
     """Measured finger widths over time: closed from open, at rest, at the commanded width."""
 
     def __init__(self, config: TaskConfig):
         self.config = config
-        self.history = RecentValues(config.dwell_settle)  # measured widths
+        # (time, width) over the last dwell_settle, plus the newest sample before that window.
+        self.history: collections.deque[tuple[float, float]] = collections.deque()
 
     def update(self, now: float, state: GraspSnapshot) -> bool:
         """Records the state's width; True once the fingers have closed from open."""
         width = state.measured_width
         if not math.isfinite(width):
             return False
-        self.history.add(now, width)
+        history, start = self.history, now - self.config.dwell_settle
+        history.append((now, width))
+        while len(history) > 1 and history[1][0] < start:
+            history.popleft()
         return self.config.gripper.open_width - width >= 2 * self.config.dwell_width_tolerance
 
     def still(self) -> bool:
         """The width varied by at most dwell_width_tolerance over the last dwell_settle."""
-        recent = self.history.window_values()
-        if recent is None or len(recent) < 2:
+        if not self.history:
+            return False
+        start = self.history[-1][0] - self.config.dwell_settle
+        recent = [w for t, w in self.history if t >= start]
+        if self.history[0][0] > start or len(recent) < 2:
             return False
         return max(recent) - min(recent) <= self.config.dwell_width_tolerance
 
@@ -404,7 +379,6 @@ class GraspMonitor:
         self.states_seen = 0
         self.dissimilarities: list[float] = []
         self.narrowest_width = math.inf  # measured in the slow lift (until_converged)
-        self._commanded = RecentValues(config.slip.behind_window)  # widths in the slow lift
 
     def _new_state(self, state: GraspSnapshot | None) -> bool:
         if state is None or state.seq == self.last_seq:
@@ -450,28 +424,16 @@ class GraspMonitor:
         # D tracks D_ref the law tightens on it (D_ref grows with 1 - s_f); once the view change
         # lifts D well above D_ref, the law opens instead: the object stays behind, a slip. So
         # it does when the law may squeeze no more (its max_squeeze floor) and s_f still falls.
-        # Nor can it catch the object when it no longer closes the fingers (D at D_ref: a
-        # croissant receded to s_f 0.845 with the width held at 43.6 mm for 5 s, the pads slid
-        # off it, and that counted as converged).
-        slip = self.config.slip
         sf, d, d_ref = state.scaling_factor, state.dissimilarity, state.reference_dissimilarity
-        closed = self._closed_over_window(state.commanded_width)
-        not_closing = closed is not None and closed < slip.behind_min_closing
         too_low = (
             self.lifting
-            and sf < 1.0 - slip.drop
-            and (d > slip.behind_d_ratio * d_ref or state.squeeze_limited or not_closing)
+            and sf < 1.0 - self.config.slip.drop
+            and (d > self.config.slip.behind_d_ratio * d_ref or state.squeeze_limited)
         )
-        if state.squeeze_limited:
-            why = ", at the squeeze limit"
-        elif not_closing:
-            moved = "closed" if closed >= 0 else "opened"
-            why = f", fingers {moved} {abs(closed) * 1000:.1f} mm in {slip.behind_window:.1f} s"
-        else:
-            why = ""
+        limit = ", at the squeeze limit" if state.squeeze_limited else ""
         detail = (
             f"the object stayed behind in the slow lift (s_f {sf:.3f}, D {d:.0f}/{d_ref:.0f}"
-            f"{why})"
+            f"{limit})"
         )
         self.behind.update(too_low, detail)
         if state.phase == PHASE_CONVERGED:
@@ -482,16 +444,6 @@ class GraspMonitor:
         else:
             self.converged_count = 0
         return None
-
-    def _closed_over_window(self, width: float) -> float | None:
-        """How much narrower the commanded width is than slip.behind_window ago, while lifting
-        (None: not lifting, or not that long yet)."""
-        if not (self.lifting and math.isfinite(width)) or self.config.slip.behind_min_closing <= 0:
-            self._commanded.clear()
-            return None
-        self._commanded.add(self.clock(), width)
-        change = self._commanded.change()
-        return None if change is None else -change
 
     def watch_slip(self, state: GraspSnapshot | None) -> str | None:
         """After convergence: the scaling factor falling again means slip or a drop."""

@@ -940,6 +940,9 @@ def test_config_errors():
         config_from_dict({"regrasp": {"after_tracks_lost": "false"}})  # bool("false") is True
     with pytest.raises(ConfigError, match="behind_d_ratio"):
         config_from_dict({"slip": {"behind_d_ratio": 0.5}})
+    for acceleration in (0.0, float("inf")):
+        with pytest.raises(ConfigError, match="acceleration"):
+            config_from_dict({"acceleration": acceleration})
     with pytest.raises(ConfigError, match="regrasp.attempts"):
         config_from_dict({"regrasp": {"attempts": -1}})
     with pytest.raises(ConfigError, match="regrasp.d_min_factor"):
@@ -1117,9 +1120,6 @@ def test_slip_watch_catches_a_slide_that_carries_points_off_the_image():
     assert seq == 8  # the 4th shrunk full frame
     with pytest.raises(ConfigError, match="shift_min_points"):
         config_from_dict({"slip": {"shift_min_points": -1}})
-    for acceleration in (0.0, float("inf")):
-        with pytest.raises(ConfigError, match="acceleration"):
-            config_from_dict({"acceleration": acceleration})
 
 
 def test_shipped_task_yaml_is_a_valid_config():

@@ -176,10 +176,12 @@ def straight_line(
         raise ValueError(f"acceleration must be positive, got {acceleration}")
     # Rotation is paced as if 1 rad took as long as 0.1 m.
     length = max(start.distance_to(goal), 0.1 * start.angle_to(goal))
+    if length <= 0:
+        return [interpolate(start, goal, 1.0)]
     peak = min(speed, math.sqrt(acceleration * length))
     ramp_time = peak / acceleration  # 0 for an infinite acceleration
     ramp_length = 0.5 * peak * ramp_time
-    cruise_time = (length - 2.0 * ramp_length) / peak if length > 0 else 0.0
+    cruise_time = (length - 2.0 * ramp_length) / peak
     duration = 2.0 * ramp_time + cruise_time
     steps = max(1, int(math.ceil(duration * rate_hz - 1e-9)))
 
@@ -193,8 +195,6 @@ def straight_line(
         remaining = duration - t
         return length - 0.5 * acceleration * remaining * remaining
 
-    if length <= 0:
-        return [interpolate(start, goal, 1.0)]
     fractions = [travelled(duration * (i + 1) / steps) / length for i in range(steps)]
     return [interpolate(start, goal, fraction) for fraction in fractions]
 

@@ -75,8 +75,8 @@ default_d_min: 10.0                       # the paper's D_min
 prior_path: ""                            # set by the launch files to config/dmin_prior.json
 
 # [m/s^2] each motion speeds up from rest and slows to rest at this (trapezoidal profile).
-# Speed steps jerked held objects: the sim's 80 ms pose filter turned the lift -> transport
-# step into ~1.2 m/s^2, and a croissant and a paper towel roll slid out 0.3-0.5 s into it.
+# Constant-speed lines stepped: the sim's 80 ms pose filter turned the lift -> transport step
+# into ~1.2 m/s^2 (a croissant and a paper towel roll had slid out 0.25-0.5 s into it).
 acceleration: 0.25
 speeds: {approach: 0.15, descend: 0.06, grasp_lift: 0.005, lift: 0.04, transport: 0.10,
          place: 0.04, retreat: 0.10}

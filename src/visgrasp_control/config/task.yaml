@@ -50,6 +50,11 @@ locate_baseline: 0.04                     # [m] hand moved along the finger axis
 locate_min_parallax: 0.02                 # [rad] rays meeting at less give no depth
 grasp_lift_max: 0.04
 lift_height: 0.06
+lift_hold: 2.0                            # [s] arm still at lift_height, slip watched, before the
+                                          # transport; a slip there is grasped again (regrasp;
+                                          # calibration goals: slip_detected); every method holds.
+                                          # With 1 s two croissants that slid out late in the lift
+                                          # were seen 0.2-0.6 s into the transport
 place_clearance: 0.004
 retreat_height: 0.06
 rate_hz: 50.0
@@ -100,10 +105,15 @@ slip: {drop: 0.12, frames: 4,              # s_f fall = slip; a held soft ball s
 # than that width (controller max_contact_width; a croissant's second grasp reached its D_ref
 # where it had slipped). The window only moves tighter. attempts 2: croissants held by a second
 # grasp at the first window's cap stayed behind or slid out again (3 of 4 croissant failures).
-# after_tracks_lost: lost tracks in the grasp phase (dwell, slow lift; the hand at most
-# grasp_lift_max up) are grasped again the same way (a can lost in the slow lift was let go).
+# after_tracks_lost: lost tracks in the grasp phase (dwell, slow lift) and, deformable mode, in
+# the lift and lift_hold are grasped again the same way (a can lost in the slow lift was let go;
+# a held object keeps its place in the wrist view: a croissant whose points were lost in the lift
+# had fallen). Not when perception stopped publishing.
+# after_slow_lift_top (deformable): the slow lift reaching grasp_lift_max unconverged is a slip
+# while attempts remain (the arm still there, any s_f is steady: croissants left on the table
+# with the pads slid off them converged there, and the hand lifted nothing).
 regrasp: {attempts: 2, d_min_factor: 1.5, max_squeeze: 0.35, max_extra_squeeze: 0.15,
-          min_extra_squeeze: 0.08, after_tracks_lost: true}
+          min_extra_squeeze: 0.08, after_tracks_lost: true, after_slow_lift_top: true}
 # Calibration trial (the paper's upward trial): the controller's D_min ramps from start_d_min at
 # d_min_rate [1/s] while the arm lifts; D over the first `window` frames with s_f steady, after
 # min_lift [m] of lift (its own gate, not the grasp's min_converge_lift), is D_min.

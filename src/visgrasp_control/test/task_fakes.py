@@ -51,7 +51,7 @@ class FakeWorld:
         self.converge_after = 20  # frames of GRASPING before CONVERGED; None = never
         self.fault_after: int | None = None
         self.lose_points_after: int | None = None
-        self.lose_points_grasps = math.inf  # ... in this many grasps (controller starts)
+        self.lose_points_grasps = math.inf  # both losses above: in this many grasps (starts)
         self.bad_frames: set[int] = set()  # frames reported as FAULT too_few_points
         self.slip_after_z: float | None = None  # s_f drops once the hand is this high ...
         self.slip_in_phase: str | None = None  # ... or in this task phase
@@ -88,6 +88,7 @@ class FakeWorld:
         self.grasp_started = False
         self.points_lost_above_z: float | None = None  # perception loses every point up there
         self.points_lost_in_phase: str | None = None  # ... or in this task phase
+        self.points_stall_above_z: float | None = None  # no new tracked frame up there
         self.next_frame = 0.0
         self.tracking = False
 
@@ -266,6 +267,9 @@ class FakeWorld:
     def _publish_points(self, scaling):
         if not self.tracking:
             return
+        stalled = self.points_stall_above_z is not None
+        if stalled and self.hand.position[2] > self.points_stall_above_z:
+            return  # perception stopped publishing: no new frame
         # The object's own points until a grasp starts; from then on the held square (the fake
         # object does not move with the hand).
         if self.object_points is None or self.grasp_started:
@@ -283,6 +287,7 @@ class FakeWorld:
         if lost_here or (
             self.points_lost_above_z is not None
             and self.hand.position[2] > self.points_lost_above_z
+            and len(self.narrowest_per_grasp) <= self.lose_points_grasps
         ):
             visible = np.zeros(len(pixels), dtype=bool)
         self.points = TrackedFrame(self.seq, self.epoch, pixels, visible, "camera_optical_frame")

@@ -16,6 +16,7 @@ from visgrasp_task.state_machine import (
     PHASE_IDLE,
     Goal,
     HeldObjectWatch,
+    PerceptionStalled,
     PickAndPlaceTask,
     StiffnessEstimate,
     TaskFailure,
@@ -317,6 +318,31 @@ def test_tracks_lost_after_the_slow_lift_are_no_reason_to_grasp_again(tmp_path):
     assert world.controller_calls[-1] == ("stop",) and len(world.gripper_calls) == 1
 
 
+@pytest.mark.parametrize("after_slow_lift_top", [True, False])
+def test_a_slow_lift_that_reaches_its_top_unconverged_is_grasped_again(
+    tmp_path, after_slow_lift_top
+):
+    # Converges only after the slow lift's full 5 cm at 1 cm/s: with the arm still at the top.
+    world = FakeWorld()
+    world.converge_after = 400
+    regrasp = {"attempts": 2, "after_slow_lift_top": after_slow_lift_top}
+    timeouts = {"total": 120.0, "converge": 20.0}
+    task, _ = make_task(world, tmp_path, regrasp=regrasp, timeouts=timeouts)
+    result = task.run(Goal("lettuce"))
+    if not after_slow_lift_top:  # converged at the top, as before
+        assert result.success and result.regrasps == 0, result.reason
+        return
+    # Twice grasped again; the last attempt waits for convergence at the top.
+    assert result.success and result.regrasps == 2, result.reason
+    assert "grasped again after: slip_detected: not converged in 50 mm of slow lift" in (
+        result.reason_detail
+    )
+    rigid = FakeWorld()
+    rigid.converge_after, rigid.blocked_width = 400, 0.05
+    task, _ = make_task(rigid, tmp_path, regrasp=regrasp, timeouts=timeouts)
+    assert task.run(Goal("bottle", mode_override=MODE_RIGID)).regrasps == 0  # deformable only
+
+
 def test_single_bad_frames_are_tolerated(tmp_path):
     world = FakeWorld()
     world.bad_frames = {5, 9, 14}
@@ -403,6 +429,32 @@ def test_slip_in_the_lift_is_grasped_again_firmer(tmp_path):
     assert min(c.position[2] for c in world.commands) == pytest.approx(HAND_Z)
     # No regrasp squeeze bound configured: the controller's max_squeeze is left alone.
     assert not [c for c in world.controller_calls if c[0] == "set_max_squeeze"]
+
+
+@pytest.mark.parametrize("lift_hold", [1.0, 0.0])
+def test_a_slip_at_the_top_of_the_lift_is_seen_in_its_hold_and_grasped_again(tmp_path, lift_hold):
+    # The s_f drop starts as the hand reaches lift_height (default 0.10 m above the grasp).
+    world = FakeWorld()
+    world.slip_after_z = HAND_Z + 0.0999
+    world.holds_from_d_min = 14.0
+    task, _ = make_task(world, tmp_path, lift_hold=lift_hold)
+    result = task.run(Goal("lettuce"))
+    phases = [p for p, _ in result.phases]
+    if lift_hold == 0:  # seen only in the transport: stopped and held there
+        assert result.reason.startswith("slip_detected") and result.regrasps == 0
+        assert phases[-2:] == ["transport", "failed"], phases
+        return
+    assert result.success and result.regrasps == 1, result.reason
+    regrasp = phases.index("regrasp")
+    assert phases[regrasp - 1 : regrasp + 3] == ["lift", "regrasp", "detect", "grasp"]
+    # Opened at the top of the lift, held still there until the slip was seen.
+    assert world.gripper_move_heights[1] == pytest.approx(HAND_Z + 0.1, abs=1e-3)
+
+
+def test_lift_hold_must_be_a_short_nonnegative_time():
+    for bad in (-0.1, float("nan"), 11.0):
+        with pytest.raises(ConfigError, match="lift_hold"):
+            config_from_dict({"lift_hold": bad})
 
 
 def regrasp_with_controller_bound(tmp_path, configured, mode=None, **regrasp):
@@ -634,9 +686,11 @@ def test_object_left_behind_in_the_slow_lift_is_grasped_again(tmp_path):
     result = task.run(Goal("lettuce"))
     assert result.reason.startswith("slip_detected: the object stayed behind in the slow lift")
     assert world.controller_calls[-1] == ("stop",)
-    # D near D_ref: the law is still tightening on the receding object, no verdict.
+    # D near D_ref: the law is still tightening on the receding object, no verdict (it then
+    # converges at the slow lift's top, which without after_slow_lift_top is no slip either).
     world = left_behind_world(80.0)
-    task, _ = make_task(world, tmp_path, timeouts=timeouts)
+    regrasp = {"after_slow_lift_top": False}
+    task, _ = make_task(world, tmp_path, timeouts=timeouts, regrasp=regrasp)
     result = task.run(Goal("lettuce"))
     assert result.success and result.regrasps == 0, result.reason
     # The same, but the law is held at its squeeze floor: it can tighten no more, a slip.
@@ -989,6 +1043,19 @@ def test_baselines_skip_perception(tmp_path, method):
     assert world.gripper_calls[-1][0] == pytest.approx(0.08)
 
 
+@pytest.mark.parametrize("method", ["visual", "fixed_width"])
+def test_every_method_holds_still_at_the_lift_height_before_the_transport(tmp_path, method):
+    lift_times = []
+    for hold in (0.0, 1.5):
+        world = FakeWorld()
+        task, _ = make_task(world, tmp_path, grasp_method=method, lift_hold=hold)
+        result = task.run(Goal("lettuce"))
+        assert result.success, result.reason
+        times = dict((phase, t) for phase, t in result.phases)
+        lift_times.append(times["transport"] - times["lift"])
+    assert lift_times[1] - lift_times[0] == pytest.approx(1.5, abs=0.05)
+
+
 def test_baseline_cannot_calibrate(tmp_path):
     world = FakeWorld()
     task, _ = make_task(world, tmp_path, grasp_method="force")
@@ -1013,12 +1080,17 @@ def test_slip_watch_reports_a_held_object_it_can_no_longer_see():
     for seq in range(1, 30):  # one second of good frames
         now[0] = seq / 30
         watch.update(TrackedFrame(seq, 1, square, visible))
-    few = np.array([True, True, False, False])
+    # Two points left in place (a held croissant's end sagged off the image): still watched.
+    two = np.array([True, True, False, False])
+    for seq in range(30, 60):
+        now[0] = seq / 30
+        watch.update(TrackedFrame(seq, 1, square, two))
+    one = np.array([True, False, False, False])
     with pytest.raises(TaskFailure, match="not tracked for 0.5"):
-        for seq in range(30, 60):  # points carried out of the image
+        for seq in range(60, 90):  # points carried out of the image
             now[0] = seq / 30
-            watch.update(TrackedFrame(seq, 1, square, few))
-    assert now[0] - 29 / 30 == pytest.approx(0.5, abs=0.04)
+            watch.update(TrackedFrame(seq, 1, square, one))
+    assert now[0] - 59 / 30 == pytest.approx(0.5, abs=0.04)
     # No new frame at all (perception stopped publishing): after timeouts.state_stale (1 s).
     watch = HeldObjectWatch(config_from_dict({}), lambda: now[0])
     watch.update(TrackedFrame(1, 1, square, visible))
@@ -1026,17 +1098,52 @@ def test_slip_watch_reports_a_held_object_it_can_no_longer_see():
     watch.update(TrackedFrame(1, 1, square, visible))
     watch.update(TrackedFrame(2, 1, square, visible))
     now[0] += 1.1
-    with pytest.raises(TaskFailure, match="no tracked frame of the held object for 1.10"):
+    with pytest.raises(PerceptionStalled, match="no tracked frame of the held object for 1.10"):
         watch.update(TrackedFrame(2, 1, square, visible))
 
 
-def test_points_lost_in_the_lift_end_the_goal_holding_the_object(tmp_path):
+def test_points_lost_in_the_lift_are_grasped_again(tmp_path):
     world = FakeWorld()
-    world.points_lost_above_z = 0.17  # after convergence, during the lift
+    world.points_lost_above_z, world.lose_points_grasps = 0.17, 1  # the first lift only
     task, _ = make_task(world, tmp_path)
     result = task.run(Goal("lettuce"))
+    assert result.success and result.regrasps == 1, result.reason
+    assert "grasped again after: tracks_lost: held object's points" in result.reason_detail
+    phases = [p for p, _ in result.phases]
+    regrasp = phases.index("regrasp")
+    assert phases[regrasp - 1 : regrasp + 3] == ["lift", "regrasp", "detect", "grasp"]
+
+
+@pytest.mark.parametrize("case", ["rigid", "perception_stalled"])
+def test_a_rigid_object_or_a_stalled_perception_in_the_lift_ends_the_goal_held(tmp_path, case):
+    world = FakeWorld()
+    if case == "rigid":
+        world.points_lost_above_z, world.lose_points_grasps = 0.17, 1
+        world.blocked_width = 0.05
+        goal = Goal("bottle", mode_override=MODE_RIGID)
+    else:
+        world.points_stall_above_z = 0.17
+        goal = Goal("lettuce")
+    task, _ = make_task(world, tmp_path)
+    result = task.run(goal)
+    assert result.reason.startswith("tracks_lost"), result.reason
+    if case == "perception_stalled":
+        assert "no tracked frame of the held object" in result.reason
+    assert result.regrasps == 0 and len(world.gripper_calls) == 1  # held, not opened
+    assert world.controller_calls[-1] == ("stop",)
+
+
+@pytest.mark.parametrize("after_tracks_lost", [True, False])
+def test_points_lost_in_the_last_lift_end_the_goal_holding_the_object(tmp_path, after_tracks_lost):
+    world = FakeWorld()
+    world.points_lost_above_z = 0.17  # after convergence, during every lift
+    regrasp = {"attempts": 2, "after_tracks_lost": after_tracks_lost}
+    task, _ = make_task(world, tmp_path, regrasp=regrasp)
+    result = task.run(Goal("lettuce"))
     assert result.reason.startswith("tracks_lost: held object's points"), result.reason
-    assert world.gripper_calls[-1][0] == pytest.approx(0.08) and len(world.gripper_calls) == 1
+    assert result.regrasps == (2 if after_tracks_lost else 0)
+    assert world.gripper_calls[-1][0] == pytest.approx(0.08)
+    assert len(world.gripper_calls) == 1 + result.regrasps  # the last lift: not opened
     assert world.controller_calls[-1] == ("stop",)  # width held, not opened in the air
 
 
@@ -1109,6 +1216,19 @@ def test_slip_watch_catches_a_slide_that_carries_points_off_the_image():
                 now[0] = seq / 30
                 watch.update(TrackedFrame(seq, 1, square + [0.0, 1.5 * seq], np.array(visible)))
         assert caught.value.reason == "tracks_lost", caught.value
+    # Two points left that close up: the object recedes (a slip), they are not left unjudged.
+    watch = HeldObjectWatch(config_from_dict({}), lambda: 0.0)
+    watch.update(TrackedFrame(1, 1, square, np.ones(4, dtype=bool)))
+    with pytest.raises(TaskFailure, match=r"fell to 0\.800 \(2 of 4 points still tracked\)"):
+        for seq in range(2, 12):
+            watch.update(TrackedFrame(seq, 1, (square - 20.0) * 0.8 + 20.0, left))
+    # ... unless they are too close together to give a scale: then their shift alone judges.
+    watch = HeldObjectWatch(config_from_dict({}), lambda: 0.0)
+    close = square.copy()
+    close[2] = close[1] + [0.0, 5.0]
+    watch.update(TrackedFrame(1, 1, close, np.ones(4, dtype=bool)))
+    for seq in range(2, 12):
+        watch.update(TrackedFrame(seq, 1, (close - 20.0) * 0.8 + 20.0, left))
     # A still frame with points missing does not break a streak of shrinking full frames.
     watch = HeldObjectWatch(config_from_dict({}), lambda: 0.0)
     watch.update(TrackedFrame(1, 1, square, np.ones(4, dtype=bool)))

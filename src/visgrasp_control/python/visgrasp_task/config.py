@@ -98,8 +98,12 @@ class RegraspParams:
     # Deformable: ... and hold at least this fraction tighter than it (the controller's
     # max_contact_width, set for them); 0 = no such cap. Below max_extra_squeeze.
     min_extra_squeeze: float = 0.0
-    # Lost tracks in the grasp phase (dwell and slow lift) count as a slip there: grasp again.
+    # Lost tracks in the grasp phase (dwell, slow lift) and, deformable mode, in the lift (and
+    # lift_hold) count as a slip there: grasp again.
     after_tracks_lost: bool = True
+    # Deformable: the slow lift reaching grasp_lift_max unconverged is a slip (grasp again)
+    # while attempts remain; with the arm still there any s_f is steady, held or not.
+    after_slow_lift_top: bool = True
 
 
 @dataclass
@@ -156,6 +160,9 @@ class TaskConfig:
     locate_min_parallax: float = 0.02  # [rad] rays meeting at less give no depth
     grasp_lift_max: float = 0.05  # longest slow lift while the law converges
     lift_height: float = 0.10  # above the pick pose after convergence
+    # [s] arm still at the lift height, slip watched, before the transport: a slip seen there
+    # is grasped again (regrasp) like one in the lift; 0 = off.
+    lift_hold: float = 1.0
     place_clearance: float = 0.003  # release this much above the place pose
     retreat_height: float = 0.10
     rate_hz: float = 50.0  # equilibrium pose stream
@@ -257,6 +264,8 @@ class TaskConfig:
             raise ConfigError("baseline force and close_speed must be positive, epsilon >= 0")
         if self.min_points < 3:
             raise ConfigError("min_points must be at least 3 (Procrustes needs 3 points)")
+        if not (math.isfinite(self.lift_hold) and 0 <= self.lift_hold <= 10):
+            raise ConfigError(f"lift_hold must be in [0, 10] s, got {self.lift_hold}")
         if not (math.isfinite(self.rigid_contact_dwell) and 0 <= self.rigid_contact_dwell <= 30):
             raise ConfigError(
                 f"rigid_contact_dwell must be in [0, 30] s, got {self.rigid_contact_dwell}"

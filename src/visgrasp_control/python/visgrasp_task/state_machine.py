@@ -199,11 +199,13 @@ class HeldObjectWatch:
     size and place, an object slipping out of the fingers recedes from the wrist camera and
     shrinks along both image axes (see receding_scaling) or slides across the image
     (image_shift beyond slip.max_shift). New frames without a verdict (fewer than min_points
-    of the reference's points visible) for timeouts.tracks_lost, or no new frame for
-    timeouts.state_stale, and the object is no longer watched: tracks_lost (a croissant that
-    slid out during the lift carried its points off the bottom of the image, and the task went
-    on to "place" it). Down to slip.shift_min_points of them, the points left are still
-    watched for the slide, which is a slip (grasp again), not a loss.
+    of the reference's points visible, shift_min_points where set) for timeouts.tracks_lost,
+    or no new frame for timeouts.state_stale, and the object is no longer watched: tracks_lost
+    (a croissant that slid out during the lift carried its points off the bottom of the image,
+    and the task went on to "place" it). Down to slip.shift_min_points of them, the points
+    left are still watched for a slide or a shrink, which is a slip (grasp again), not a loss,
+    and in place they are a verdict (a held croissant's sagging end carried one of its last
+    three points off the image, and the goal ended tracks_lost with it held).
     """
 
     def __init__(self, config: TaskConfig, clock: Callable[[], float]):
@@ -220,9 +222,8 @@ class HeldObjectWatch:
         self._judge(frame)
         now, timeouts = self.clock(), self.config.timeouts
         if now - self.frame_time > timeouts.state_stale:
-            raise TaskFailure(
-                R_TRACKS_LOST,
-                f"no tracked frame of the held object for {now - self.frame_time:.2f} s",
+            raise PerceptionStalled(
+                f"no tracked frame of the held object for {now - self.frame_time:.2f} s"
             )
         if self.frame_time - self.verdict_time > timeouts.tracks_lost:
             raise TaskFailure(
@@ -247,22 +248,24 @@ class HeldObjectWatch:
         common, slip = int(np.sum(both)), self.config.slip
         reference, points = self.reference.pixels[both], frame.pixels[both]
         shift = image_shift(reference, points, self.reference_spread) if common else math.nan
-        if common < self.config.min_points:
-            # No verdict (tracks_lost runs on), but the points left may still show a slide;
-            # without one such a frame leaves the slip streak as it was.
-            partial = slip.shift_min_points and common >= slip.shift_min_points
-            if partial and shift > slip.max_shift:
-                self._judge_shift(shift, f" ({common} of {len(both)} points still tracked)")
-            return
+        full = common >= self.config.min_points
+        if not (full or (slip.shift_min_points and common >= slip.shift_min_points)):
+            return  # no verdict: tracks_lost runs on
+        # Down to shift_min_points, the points left show a slip (shrinking or sliding) or, in
+        # place, a held object; such a frame without a slide leaves the slip streak as it was.
+        note = "" if full else f" ({common} of {len(both)} points still tracked)"
         scaling = receding_scaling(reference, points, slip.axis_min_share)
+        if not full and rms_spread(reference) < slip.axis_min_share * self.reference_spread:
+            scaling = 1.0  # a few close points are too small a base for a scale: shift only
         if not (math.isfinite(scaling) and math.isfinite(shift)):
             return
         self.verdict_time = self.clock()
-        self.last_scaling = scaling
+        if full:
+            self.last_scaling = scaling
         if scaling < 1.0 - slip.drop:
-            self.low.update(True, f"scaling factor of the held object fell to {scaling:.3f}")
-        else:
-            self._judge_shift(shift)
+            self.low.update(True, f"scaling factor of the held object fell to {scaling:.3f}{note}")
+        elif full or shift > slip.max_shift:
+            self._judge_shift(shift, note)
 
     def _judge_shift(self, shift: float, note: str = "") -> None:
         self.low.update(
@@ -349,6 +352,14 @@ class TaskFailure(Exception):
         self.reason = reason
         self.detail = detail
         self.release = release
+
+
+class PerceptionStalled(TaskFailure):
+    """tracks_lost because no tracked frame arrived at all (perception down), not because the
+    object's points left the view: no reason to let go and grasp again."""
+
+    def __init__(self, detail: str):
+        super().__init__(R_TRACKS_LOST, detail, release=False)
 
 
 # A monitor is called every motion tick with the newest state; it returns None to go on,
@@ -711,17 +722,26 @@ class PickAndPlaceTask:
         self._transport_and_place(place, pick, height, slip_monitor)
 
     def _may_grasp_again(self, failure: TaskFailure) -> bool:
-        """A slip in the slow lift or the lift off the table, and (regrasp.after_tracks_lost)
-        lost tracks in the grasp phase: the hand is at most grasp_lift_max up there, and the
-        failure would open the fingers anyway (a can whose points were all lost in the slow
-        lift, 18 mm of slip, was let go and the goal ended tracks_lost)."""
+        """A slip in the slow lift, the lift off the table or the lift_hold at its top, and
+        (regrasp.after_tracks_lost) lost tracks there too. In the grasp phase the failure would
+        open the fingers anyway (a can whose points were all lost in the slow lift, 18 mm of
+        slip, was let go and the goal ended tracks_lost). In the lift, deformable mode: a held
+        object keeps its place in the wrist camera's view, so points lost there mostly mean it
+        fell (a croissant, benchmark seed 10017, fell from the pads 0.3-0.5 s after the lift
+        without the slip watch seeing its points move)."""
         regrasp = self.config.regrasp
         if self._result.regrasps >= regrasp.attempts:
             return False
         if failure.reason == R_SLIP:
             return True
-        lost_in_grasp = failure.reason == R_TRACKS_LOST and self._phase == "grasp"
-        return lost_in_grasp and regrasp.after_tracks_lost
+        if failure.reason != R_TRACKS_LOST or not regrasp.after_tracks_lost:
+            return False
+        if self._phase == "grasp":
+            return True
+        # Soft objects only (one still held falls at most lift_height onto the table; a rigid
+        # one is kept in the hand), and not when perception stopped publishing.
+        deformable = self._result.mode == MODE_NAMES[MODE_DEFORMABLE]
+        return self._phase == "lift" and deformable and not isinstance(failure, PerceptionStalled)
 
     def _start_grasp(self, prompt: str, mode: int, object_text: str, d_min: float) -> GraspMonitor:
         """Arms the controller (from open), starts perception; phase grasp with a new monitor."""
@@ -958,6 +978,7 @@ class PickAndPlaceTask:
         while True:
             pausing = False
             if self._move(top, config.speeds.grasp_lift, converged_while_lifting) != MONITOR_DONE:
+                self._check_followed_in_slow_lift(mode)
                 if (
                     self._hold_for(config.timeouts.converge, converged_while_lifting)
                     != MONITOR_DONE
@@ -972,6 +993,19 @@ class PickAndPlaceTask:
         self._record_width()
         self._check_not_empty()
 
+    def _check_followed_in_slow_lift(self, mode: int) -> None:
+        """Deformable, at the top of the slow lift without convergence: the object did not
+        follow the hand (croissants whose pads had slid off them converged there, the arm
+        still, and the hand lifted nothing), so grasp again while attempts remain; the last
+        attempt waits for convergence there as before."""
+        regrasp = self.config.regrasp
+        if mode != MODE_DEFORMABLE or not regrasp.after_slow_lift_top:
+            return
+        if self._result.regrasps >= regrasp.attempts:
+            return
+        lift_mm = self.config.grasp_lift_max * 1000
+        raise TaskFailure(R_SLIP, f"not converged in {lift_mm:.0f} mm of slow lift")
+
     def _lift(self, pick: Pose, slip_monitor) -> None:
         self._enter("lift")
         current = self.io.hand_pose() or self._last_command
@@ -981,6 +1015,10 @@ class PickAndPlaceTask:
             self.config.speeds.lift,
             slip_monitor,
         )
+        if self.config.lift_hold > 0:
+            # The whole weight now hangs on the pads: a slip starting here is still grasped again
+            # (the baselines hold too, without a watch, so that every method moves alike).
+            self._hold_for(self.config.lift_hold, slip_monitor or (lambda _state: None))
 
     def _transport_and_place(self, place: Pose, pick: Pose, height: float, slip_monitor) -> None:
         config, io = self.config, self.io

@@ -39,12 +39,11 @@ from visgrasp_task.geometry import Pose, straight_line  # noqa: E402
 
 
 def benchmark_jitter() -> Jitter:
-    jitter = JITTER
     return Jitter(
-        pose=jitter["pose_jitter"],
-        size=jitter["size_jitter"],
-        friction=jitter["friction_jitter"],
-        stiffness=jitter["stiffness_jitter"],
+        pose=JITTER["pose_jitter"],
+        size=JITTER["size_jitter"],
+        friction=JITTER["friction_jitter"],
+        stiffness=JITTER["stiffness_jitter"],
     )
 
 

@@ -730,7 +730,7 @@ class PickAndPlaceTask:
         fell (a croissant, benchmark seed 10017, fell from the pads 0.3-0.5 s after the lift
         without the slip watch seeing its points move)."""
         regrasp = self.config.regrasp
-        if self._result.regrasps >= regrasp.attempts:
+        if not self._regrasps_left():
             return False
         if failure.reason == R_SLIP:
             return True
@@ -742,6 +742,9 @@ class PickAndPlaceTask:
         # one is kept in the hand), and not when perception stopped publishing.
         deformable = self._result.mode == MODE_NAMES[MODE_DEFORMABLE]
         return self._phase == "lift" and deformable and not isinstance(failure, PerceptionStalled)
+
+    def _regrasps_left(self) -> bool:
+        return self._result.regrasps < self.config.regrasp.attempts
 
     def _start_grasp(self, prompt: str, mode: int, object_text: str, d_min: float) -> GraspMonitor:
         """Arms the controller (from open), starts perception; phase grasp with a new monitor."""
@@ -998,10 +1001,9 @@ class PickAndPlaceTask:
         follow the hand (croissants whose pads had slid off them converged there, the arm
         still, and the hand lifted nothing), so grasp again while attempts remain; the last
         attempt waits for convergence there as before."""
-        regrasp = self.config.regrasp
-        if mode != MODE_DEFORMABLE or not regrasp.after_slow_lift_top:
+        if mode != MODE_DEFORMABLE or not self.config.regrasp.after_slow_lift_top:
             return
-        if self._result.regrasps >= regrasp.attempts:
+        if not self._regrasps_left():
             return
         lift_mm = self.config.grasp_lift_max * 1000
         raise TaskFailure(R_SLIP, f"not converged in {lift_mm:.0f} mm of slow lift")

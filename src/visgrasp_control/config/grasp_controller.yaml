@@ -51,7 +51,8 @@ max_reopen: 0.003           # [m] after contact: at most this above the narrowes
 max_contact_width: 0.0      # [m] after contact never above this; 0 = off (the task sets it for
                             # a grasp after a slip: regrasp/min_extra_squeeze in task.yaml)
 max_squeeze: 0.25           # after contact never below 75 % of the width at contact: a slippery
-                            # ball the law could not hold at 51 mm was crushed to 37 mm (48 %)
+                            # ball the law could not hold at 51 mm was crushed to 37 mm (48 %);
+                            # under max_contact_width the floor is at most that cap
 min_visible_points: 3
 converge_window: 15
 converge_sf_tolerance: 0.005

@@ -353,8 +353,11 @@ ControlOutput WidthController::process(double stamp, const PointView& points) {
     }
     // A soft object that will not follow the hand at this squeeze is not squeezed further (the
     // task regrasps it): the law never closes below (1 - max_squeeze) x the width at contact.
+    // Under a cap that floor is at most the cap: a contact seen early (a dropped croissant still
+    // rolling moved its points) set it at 46 mm above a 35 mm cap, and the grasp stayed behind.
     if (params_.max_squeeze > 0.0 && std::isfinite(contact_width_)) {
-      const double floor = (1.0 - params_.max_squeeze) * contact_width_;
+      double floor = (1.0 - params_.max_squeeze) * contact_width_;
+      if (params_.max_contact_width > 0.0) floor = std::min(floor, params_.max_contact_width);
       squeeze_limited = law_width_ <= floor;
       law_width_ = std::max(law_width_, floor);
     }

@@ -393,6 +393,33 @@ TEST(Controller, MaxSqueezeHoldsTheLawAboveAFractionOfTheContactWidth) {
   EXPECT_TRUE(out.squeeze_limited);
 }
 
+TEST(Controller, MaxSqueezeFloorStaysAtOrBelowTheContactWidthCap) {
+  vc::LawParams p;  // a grasp after a slip: window cap 35 mm, max_squeeze 0.35
+  p.max_squeeze = 0.35;
+  p.max_contact_width = 0.035;
+  p.w_initial = 0.08;
+  vc::WidthController c(p);
+  c.process(0.0, view(scaledSquare(1.0)));
+  double stamp = 0.0;
+  c.setMeasuredWidth(0.07);  // contact seen early, far wider than the cap
+  const std::vector<double> squashed = {0, 0, 1, 0, 1, 0.4, 0, 0.4};
+  const std::vector<double> receding = {0, 0, 0.8, 0, 0.8, 0.8, 0, 0.8};
+  c.process(stamp += 0.1, view(squashed));
+  ASSERT_TRUE(c.contactSeen());  // floor from 70 mm alone: 45.5 mm, above the cap
+  vc::ControlOutput out;
+  for (int i = 0; i < 30; ++i) out = c.process(stamp += 0.1, view(receding));
+  EXPECT_NEAR(out.width, 0.035, 1e-12);  // held at the cap, not at 45.5 mm
+  EXPECT_TRUE(out.squeeze_limited);
+  EXPECT_TRUE(out.converged);
+  c.reset(0.08);  // contact at 50 mm: floor 32.5 mm, below the cap, unchanged
+  c.process(stamp += 0.1, view(scaledSquare(1.0)));
+  c.setMeasuredWidth(0.05);
+  c.process(stamp += 0.1, view(squashed));
+  for (int i = 0; i < 500; ++i) out = c.process(stamp += 0.1, view(receding));
+  EXPECT_NEAR(out.width, 0.0325, 1e-12);
+  EXPECT_TRUE(out.squeeze_limited);
+}
+
 // A rectangle 1 x a whose D against the unit square is `target` (bisection on a).
 std::vector<double> rectangleWithDissimilarity(double target) {
   double lo = 0.3;

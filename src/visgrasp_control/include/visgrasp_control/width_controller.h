@@ -50,7 +50,8 @@ struct LawParams {
   double max_reopen = 0.0;
   // [m] deformable, after contact: never above this width; 0 = off (set for a second grasp)
   double max_contact_width = 0.0;
-  // deformable, after contact: never below (1 - this) x the measured width at contact; 0 = off
+  // deformable, after contact: never below (1 - this) x the measured width at contact (at most
+  // max_contact_width where set); 0 = off
   double max_squeeze = 0.0;
   int min_visible_points = 3;            // frames with fewer visible points are rejected
   int converge_window = 15;              // [frames] window of the convergence test

@@ -93,7 +93,11 @@ slip: {drop: 0.12, frames: 4,              # s_f fall = slip; a held soft ball s
        behind_d_ratio: 1.5,                # slow lift: s_f < 1 - drop and D > 1.5 D_ref = left behind
        axis_min_share: 0.25,               # held: per image axis, the least shrunk counts
        max_shift: 0.5,                     # held: points' centroid moved > 0.5 x their RMS spread
-       shift_min_points: 2}                # held, fewer than min_points left: the shift alone on >= 2
+       shift_min_points: 2,                # held, fewer than min_points left: the shift alone on >= 2
+       max_swing: 0.3}                     # lift and its hold: one image axis of the points 0.7x
+                                           # (or 1/0.7x) = pivoting about the pads; croissants that
+                                           # then fell in the transport reached 0.62-0.64, placed
+                                           # ones >= 0.74 (stop 29 bags); 0 = off
 # Slipped in the slow lift or the lift off the table: open where it is, back down, grasp again
 # from open with D_min (the law's reference) x d_min_factor, at most `attempts` times (0: end
 # with slip_detected). Grasps after the first use the controller's max_squeeze = max_squeeze

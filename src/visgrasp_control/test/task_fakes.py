@@ -55,6 +55,7 @@ class FakeWorld:
         self.bad_frames: set[int] = set()  # frames reported as FAULT too_few_points
         self.slip_after_z: float | None = None  # s_f drops once the hand is this high ...
         self.slip_in_phase: str | None = None  # ... or in this task phase
+        self.swing_in_phase: str | None = None  # the held points close up along y (a pivot)
         self.holds_from_d_min: float | None = None  # ... unless the grasp's D_min is this high
         self.started_d_min = 0.0
         self.narrowest_per_grasp: list[float] = []  # measured width while each grasp's law ran
@@ -237,8 +238,9 @@ class FakeWorld:
         if self.slip_in_phase is not None and self.phase_log[-1:] == [self.slip_in_phase]:
             scaling = 0.8
         scaling -= self.scaling_wobble * (1 + math.sin(self.seq))
+        swinging = self.swing_in_phase is not None and self.phase_log[-1:] == [self.swing_in_phase]
         self.seq += 1
-        self._publish_points(scaling)
+        self._publish_points(scaling, 0.6 if swinging and not held else 1.0)
         blocked = self.blocked_width is not None and self.width < self.blocked_width
         rigid = self.controller_mode == MODE_RIGID and self.controller_phase != PHASE_IDLE
         contact = blocked and rigid
@@ -264,7 +266,7 @@ class FakeWorld:
             gripper_grasped=grasped,
         )
 
-    def _publish_points(self, scaling):
+    def _publish_points(self, scaling, rows=1.0):
         if not self.tracking:
             return
         stalled = self.points_stall_above_z is not None
@@ -274,7 +276,7 @@ class FakeWorld:
         # object does not move with the hand).
         if self.object_points is None or self.grasp_started:
             square = np.array([[-20.0, -20.0], [20.0, -20.0], [20.0, 20.0], [-20.0, 20.0]])
-            pixels, visible = 180 + scaling * square, np.ones(4, dtype=bool)
+            pixels, visible = 180 + scaling * square * [1.0, rows], np.ones(4, dtype=bool)
         else:
             camera = np.linalg.inv(self.hand.matrix())
             local = self.object_points @ camera[:3, :3].T + camera[:3, 3]

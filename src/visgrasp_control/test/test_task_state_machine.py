@@ -451,6 +451,31 @@ def test_a_slip_at_the_top_of_the_lift_is_seen_in_its_hold_and_grasped_again(tmp
     assert world.gripper_move_heights[1] == pytest.approx(HAND_Z + 0.1, abs=1e-3)
 
 
+@pytest.mark.parametrize("phase", ["lift", "transport"])
+def test_a_swing_in_the_lift_is_grasped_again_and_one_in_the_transport_is_carried(tmp_path, phase):
+    # The held points close up to 0.6 along one image axis (a pivot about the pads) until the
+    # grasp's D_min is raised; the transport's accelerations swing held objects too.
+    world = FakeWorld()
+    world.swing_in_phase = phase
+    world.holds_from_d_min = 14.0
+    task, _ = make_task(world, tmp_path, slip={"max_swing": 0.3})
+    result = task.run(Goal("lettuce"))
+    assert result.success, result.reason
+    phases = [p for p, _ in result.phases]
+    if phase == "transport":
+        assert result.regrasps == 0 and "regrasp" not in phases
+        return
+    assert result.regrasps == 1 and "swung in the grip" in result.reason_detail
+    regrasp = phases.index("regrasp")
+    assert phases[regrasp - 1 : regrasp + 3] == ["lift", "regrasp", "detect", "grasp"]
+    world = FakeWorld()
+    world.swing_in_phase = "lift"
+    world.holds_from_d_min = 14.0
+    task, _ = make_task(world, tmp_path, slip={"max_swing": 0.0})  # off: carried on
+    result = task.run(Goal("lettuce"))
+    assert result.success and result.regrasps == 0, result.reason
+
+
 def test_lift_hold_must_be_a_short_nonnegative_time():
     for bad in (-0.1, float("nan"), 11.0):
         with pytest.raises(ConfigError, match="lift_hold"):
@@ -1170,6 +1195,33 @@ def test_slip_watch_needs_the_object_to_shrink_along_both_image_axes():
     assert watch.last_scaling == pytest.approx(0.9)  # non-finite frame: no verdict
     with pytest.raises(ConfigError, match="axis_min_share"):
         config_from_dict({"slip": {"axis_min_share": 0.0}})
+
+
+def test_slip_watch_catches_a_held_object_swinging_in_the_grip():
+    # A croissant pivoting about the pads in the lift hold: its points closed up to 0.62 of
+    # their extent along one image axis and it fell in the transport; held ones kept >= 0.74.
+    watch = HeldObjectWatch(config_from_dict({"slip": {"max_swing": 0.3}}), lambda: 0.0)
+    visible = np.ones(4, dtype=bool)
+    square = np.array([[0.0, 0.0], [40.0, 0.0], [40.0, 40.0], [0.0, 40.0]])
+    watch.update(TrackedFrame(1, 1, square, visible))
+    for seq in range(2, 12):  # 0.75 along the rows: held
+        watch.update(TrackedFrame(seq, 1, square * [1.0, 0.75], visible))
+    with pytest.raises(TaskFailure, match="swung in the grip") as caught:
+        for seq in range(12, 20):
+            watch.update(TrackedFrame(seq, 1, square * [1.0, 0.65], visible))
+    assert caught.value.reason == "slip_detected" and seq == 15
+    grown = HeldObjectWatch(config_from_dict({"slip": {"max_swing": 0.3}}), lambda: 0.0)
+    grown.update(TrackedFrame(1, 1, square, visible))
+    with pytest.raises(TaskFailure, match="1.54x smaller or larger"):  # tilted towards the camera
+        for seq in range(2, 10):
+            grown.update(TrackedFrame(seq, 1, square * [1.0, 1.54], visible))
+    off = HeldObjectWatch(config_from_dict({"slip": {"max_swing": 0.0}}), lambda: 0.0)
+    off.update(TrackedFrame(1, 1, square, visible))
+    for seq in range(2, 12):  # off: only a shrink along both axes or a slide is a slip
+        off.update(TrackedFrame(seq, 1, square * [1.0, 0.5], visible))
+    for bad in (-0.1, 1.0, float("nan")):
+        with pytest.raises(ConfigError, match="max_swing"):
+            config_from_dict({"slip": {"max_swing": bad}})
 
 
 def test_slip_watch_catches_a_held_object_sliding_across_the_image():

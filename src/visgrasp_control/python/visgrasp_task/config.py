@@ -62,6 +62,9 @@ class SlipDetection:
     # judged on at least this many (a croissant sliding out carried 2 of its 4 points off the
     # image, and the goal ended tracks_lost instead of grasping again); 0 = off.
     shift_min_points: int = 2
+    # Held object, all min_points tracked: its points' extent along one image axis changed by
+    # more than this fraction (swing_ratio): it pivots about the pads; 0 = off.
+    max_swing: float = 0.0
 
 
 @dataclass
@@ -282,6 +285,8 @@ class TaskConfig:
             raise ConfigError("slip.axis_min_share must be in (0, 1]")
         if not (math.isfinite(self.slip.max_shift) and self.slip.max_shift > 0):
             raise ConfigError("slip.max_shift must be > 0")
+        if not (0 <= self.slip.max_swing < 1):
+            raise ConfigError("slip.max_swing must be in [0, 1) (0 = off)")
         if self.slip.shift_min_points < 0:
             raise ConfigError("slip.shift_min_points must be >= 0 (0 = off)")
         if not (math.isfinite(self.default_d_min) and self.default_d_min > 0):

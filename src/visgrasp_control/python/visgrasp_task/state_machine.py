@@ -109,18 +109,36 @@ class TrackedFrame:
     frame_id: str = ""  # optical frame of the image
 
 
-def receding_scaling(reference: np.ndarray, points: np.ndarray, min_share: float) -> float:
-    """Image-size ratio of points vs reference (N, 2) for slip: the larger of the per-axis
-    spread ratios. An object slipping away from the camera shrinks along both image axes; one
-    swinging in the grip or squeezed shrinks along one. Axes whose reference spread is below
-    min_share of the wider one are not used. NaN when the reference has no extent."""
+def axis_extent_ratios(reference: np.ndarray, points: np.ndarray, min_share: float) -> np.ndarray:
+    """Per image axis, the spread of points (N, 2) over that of the reference; axes whose
+    reference spread is below min_share of the wider one are left out. Empty when the
+    reference has no extent or points are not finite."""
     base = np.sqrt(np.sum((reference - reference.mean(axis=0)) ** 2, axis=0))
     now = np.sqrt(np.sum((points - points.mean(axis=0)) ** 2, axis=0))
     widest = float(np.max(base))
     if not (widest > 1e-6 and np.all(np.isfinite(now))):
-        return float("nan")
+        return np.empty(0)
     usable = base >= min_share * widest
-    return float(np.max(now[usable] / base[usable]))
+    return now[usable] / base[usable]
+
+
+def receding_scaling(reference: np.ndarray, points: np.ndarray, min_share: float) -> float:
+    """Image-size ratio of points vs reference (N, 2) for slip: the larger of the per-axis
+    spread ratios (axis_extent_ratios). An object slipping away from the camera shrinks along
+    both image axes; one swinging in the grip or squeezed shrinks along one. NaN when the
+    reference has no extent."""
+    ratios = axis_extent_ratios(reference, points, min_share)
+    return float(np.max(ratios)) if ratios.size else float("nan")
+
+
+def swing_ratio(reference: np.ndarray, points: np.ndarray, min_share: float) -> float:
+    """How far the points' image shape (N, 2) left the reference's along one axis: the
+    smallest per-axis spread ratio, or inverse ratio where an axis grew (1 = unchanged). An
+    object pivoting about the pads foreshortens along one axis. NaN without an extent."""
+    ratios = axis_extent_ratios(reference, points, min_share)
+    if not (ratios.size and np.all(ratios > 0)):
+        return float("nan")
+    return float(min(np.min(ratios), 1.0 / np.max(ratios)))
 
 
 def rms_spread(points: np.ndarray) -> float:
@@ -218,8 +236,9 @@ class HeldObjectWatch:
         self.last_scaling = float("nan")
         self.verdict_time = self.frame_time = clock()
 
-    def update(self, frame: TrackedFrame | None) -> None:
-        self._judge(frame)
+    def update(self, frame: TrackedFrame | None, judge_swing: bool = True) -> None:
+        """judge_swing: a swing (slip.max_swing) counts as a slip on this frame."""
+        self._judge(frame, judge_swing)
         now, timeouts = self.clock(), self.config.timeouts
         if now - self.frame_time > timeouts.state_stale:
             raise PerceptionStalled(
@@ -231,7 +250,7 @@ class HeldObjectWatch:
                 f"held object's points not tracked for {self.frame_time - self.verdict_time:.2f} s",
             )
 
-    def _judge(self, frame: TrackedFrame | None) -> None:
+    def _judge(self, frame: TrackedFrame | None, judge_swing: bool) -> None:
         if frame is None or frame.seq == self.last_seq:
             return
         self.last_seq = frame.seq
@@ -262,8 +281,12 @@ class HeldObjectWatch:
         self.verdict_time = self.clock()
         if full:
             self.last_scaling = scaling
+        swing = swing_ratio(reference, points, slip.axis_min_share) if full and judge_swing else 1
         if scaling < 1.0 - slip.drop:
             self.low.update(True, f"scaling factor of the held object fell to {scaling:.3f}{note}")
+        elif slip.max_swing and swing < 1.0 - slip.max_swing:
+            detail = f"held object swung in the grip: one image axis of its points {1 / swing:.2f}x"
+            self.low.update(True, f"{detail} smaller or larger than when the lift began")
         elif full or shift > slip.max_shift:
             self._judge_shift(shift, note)
 
@@ -773,7 +796,9 @@ class PickAndPlaceTask:
         watch.update(self.io.tracked_points())
 
         def slip_monitor(_state):
-            watch.update(self.io.tracked_points())
+            # A swing in the lift or its hold (arm still) is a slip; the transport's accelerations
+            # swing a held object about the pads.
+            watch.update(self.io.tracked_points(), judge_swing=self._phase == "lift")
 
         return slip_monitor
 

@@ -122,20 +122,18 @@ def axis_extent_ratios(reference: np.ndarray, points: np.ndarray, min_share: flo
     return now[usable] / base[usable]
 
 
-def receding_scaling(reference: np.ndarray, points: np.ndarray, min_share: float) -> float:
-    """Image-size ratio of points vs reference (N, 2) for slip: the larger of the per-axis
-    spread ratios (axis_extent_ratios). An object slipping away from the camera shrinks along
-    both image axes; one swinging in the grip or squeezed shrinks along one. NaN when the
-    reference has no extent."""
-    ratios = axis_extent_ratios(reference, points, min_share)
+def receding_scaling(ratios: np.ndarray) -> float:
+    """Image-size ratio for slip from axis_extent_ratios: the larger per-axis ratio. An object
+    slipping away from the camera shrinks along both image axes; one swinging in the grip or
+    squeezed shrinks along one. NaN without ratios."""
     return float(np.max(ratios)) if ratios.size else float("nan")
 
 
-def swing_ratio(reference: np.ndarray, points: np.ndarray, min_share: float) -> float:
-    """How far the points' image shape (N, 2) left the reference's along one axis: the
-    smallest per-axis spread ratio, or inverse ratio where an axis grew (1 = unchanged). An
-    object pivoting about the pads foreshortens along one axis. NaN without an extent."""
-    ratios = axis_extent_ratios(reference, points, min_share)
+def swing_ratio(ratios: np.ndarray) -> float:
+    """How far the points' image shape left the reference's along one axis, from
+    axis_extent_ratios: the smallest ratio, or inverse ratio where an axis grew (1 =
+    unchanged). An object pivoting about the pads foreshortens along one axis. NaN without
+    ratios."""
     if not (ratios.size and np.all(ratios > 0)):
         return float("nan")
     return float(min(np.min(ratios), 1.0 / np.max(ratios)))
@@ -216,14 +214,16 @@ class HeldObjectWatch:
     Used after convergence while the law is stopped (width held): a held object keeps its image
     size and place, an object slipping out of the fingers recedes from the wrist camera and
     shrinks along both image axes (see receding_scaling) or slides across the image
-    (image_shift beyond slip.max_shift). New frames without a verdict (fewer than min_points
-    of the reference's points visible, shift_min_points where set) for timeouts.tracks_lost,
-    or no new frame for timeouts.state_stale, and the object is no longer watched: tracks_lost
-    (a croissant that slid out during the lift carried its points off the bottom of the image,
-    and the task went on to "place" it). Down to slip.shift_min_points of them, the points
-    left are still watched for a slide or a shrink, which is a slip (grasp again), not a loss,
-    and in place they are a verdict (a held croissant's sagging end carried one of its last
-    three points off the image, and the goal ended tracks_lost with it held).
+    (image_shift beyond slip.max_shift); in the lift and its hold, one pivoting about the pads
+    foreshortens along one axis (swing_ratio beyond slip.max_swing). New frames without a
+    verdict (fewer than min_points of the reference's points visible, shift_min_points where
+    set) for timeouts.tracks_lost, or no new frame for timeouts.state_stale, and the object is
+    no longer watched: tracks_lost (a croissant that slid out during the lift carried its
+    points off the bottom of the image, and the task went on to "place" it). Down to
+    slip.shift_min_points of them, the points left are still watched for a slide or a shrink,
+    which is a slip (grasp again), not a loss, and in place they are a verdict (a held
+    croissant's sagging end carried one of its last three points off the image, and the goal
+    ended tracks_lost with it held).
     """
 
     def __init__(self, config: TaskConfig, clock: Callable[[], float]):
@@ -273,7 +273,8 @@ class HeldObjectWatch:
         # Down to shift_min_points, the points left show a slip (shrinking or sliding) or, in
         # place, a held object; such a frame without a slide leaves the slip streak as it was.
         note = "" if full else f" ({common} of {len(both)} points still tracked)"
-        scaling = receding_scaling(reference, points, slip.axis_min_share)
+        ratios = axis_extent_ratios(reference, points, slip.axis_min_share)
+        scaling = receding_scaling(ratios)
         if not full and rms_spread(reference) < slip.axis_min_share * self.reference_spread:
             scaling = 1.0  # a few close points are too small a base for a scale: shift only
         if not (math.isfinite(scaling) and math.isfinite(shift)):
@@ -281,7 +282,7 @@ class HeldObjectWatch:
         self.verdict_time = self.clock()
         if full:
             self.last_scaling = scaling
-        swing = swing_ratio(reference, points, slip.axis_min_share) if full and judge_swing else 1
+        swing = swing_ratio(ratios) if full and judge_swing else 1.0
         if scaling < 1.0 - slip.drop:
             self.low.update(True, f"scaling factor of the held object fell to {scaling:.3f}{note}")
         elif slip.max_swing and swing < 1.0 - slip.max_swing:

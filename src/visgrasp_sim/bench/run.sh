@@ -7,8 +7,8 @@ HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 PY="${VISGRASP_PYTHON:-$(cd "$HERE/../../.." && pwd)/.venv/bin/python3}"
 [ -x "$PY" ] || PY=python3
 export PYTHONPATH="$HERE/../src${PYTHONPATH:+:$PYTHONPATH}"
-# Bullet's own printout (build banner, soft-body load counts)
-without_bullet_output() { grep -v '^b3Printf\|^argv\|^pybullet build\|^Nodes:\|^Links:\|^Faces:\|^Tetras:'; }
+# Bullet's own printout (build banner, soft-body load counts, profile timings written)
+without_bullet_output() { grep -v '^b3Printf\|^argv\|^pybullet build\|^Nodes:\|^Links:\|^Faces:\|^Tetras:\|^Writing [0-9]* timings'; }
 "$PY" -m visgrasp_sim.bench --seconds 4 --resolution 320x240 --objects bottle,mozzarella 2>/dev/null \
   | without_bullet_output || echo "visgrasp_sim bench failed to run"
 echo

@@ -1,6 +1,8 @@
+import json
+
 import pytest
 import yaml
-from visgrasp_sim.bench_soft import parse_variant, variant_catalogue
+from visgrasp_sim.bench_soft import parse_variant, solver_products_per_step, variant_catalogue
 
 from visgrasp_sim import catalogue as cat
 
@@ -35,3 +37,22 @@ def test_variant_catalogue_changes_only_its_copy():
     ) == before
     default = cat.Catalogue(raw)
     assert default.material(default.get("mozzarella"))[2] == before[0]
+
+
+def _trace(path, scopes):
+    events = []
+    for t, name in enumerate(scopes):
+        events += [
+            {"ph": "B", "name": name, "ts": 2 * t},
+            {"ph": "E", "name": name, "ts": 2 * t + 1},
+        ]
+    path.write_text(json.dumps({"traceEvents": events}))
+    return str(path)
+
+
+def test_solver_products_are_counted_per_conjugate_residual_solve(tmp_path):
+    # Two steps: one solve of 5 products, one of 3; the client's numbered scopes do not count.
+    scopes = ["b3SubmitClientCommand12", "CRSolve"] + ["multiply"] * 5 + ["CRSolve"]
+    scopes += ["multiply"] * 3 + ["performDiscreteCollisionDetection"]
+    assert solver_products_per_step(_trace(tmp_path / "a.json", scopes)) == 4.0
+    assert solver_products_per_step(_trace(tmp_path / "b.json", ["stepSimulation"])) is None

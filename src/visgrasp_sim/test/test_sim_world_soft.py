@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 from gripper_wait import first_gripper_result
+from visgrasp_sim.bench_soft import solver_products_per_step
 from visgrasp_sim.catalogue import Jitter
 from visgrasp_sim.groundtruth import procrustes_dissimilarity, scaling_factor
 from visgrasp_sim.world import FINGER_TIP_OFFSET, World
@@ -70,6 +71,16 @@ def test_soft_ball_lifts_only_inside_squeeze_window(world):
     crushed = lift(world)
     assert crushed.lifted and crushed.damaged
     assert crushed.peak_squeeze >= world.spec.damage_squeeze
+
+
+def test_profile_timings_count_the_fem_solve_of_each_step(world, tmp_path):
+    world.reset(BALL, initial_width=0.066)
+    with world.profile_timings(str(tmp_path / "timings")):
+        world.step_for(4 * world.dt)
+    (trace,) = tmp_path.glob("timings*.json")
+    products = solver_products_per_step(str(trace))
+    # Each step's implicit solve multiplies at least twice, at most its 300-iteration cap + 2.
+    assert products is not None and 2 <= products <= 302
 
 
 def test_damage_latches_until_reset(world):

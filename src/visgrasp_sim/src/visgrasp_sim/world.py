@@ -37,6 +37,8 @@ camera : groundtruth.PinholeCamera;  camera_pose() -> 4x4 world_from_optical
 ground_truth(frame=None) -> GroundTruth (object pose, height above table, lifted, compression,
     slip, in_contact, points_world (N, 3), points_cam (N, 3), pixels (N, 2), visible (N,),
     peak_squeeze and damaged: the squeeze window's upper edge, see objects.yaml damage_squeeze)
+profile_timings(stem) -> context manager: Bullet's profile timings of the steps inside are
+    written to stem_<k>.json (Chrome trace events; what bench_soft counts solver iterations in)
 object_surface() -> (vertices (N, 3) world, triangles (M, 3)): the object's mesh as it is now
     (a soft body's deformed tetra-mesh boundary), for drawing
 joint_state() -> (names, positions, velocities) for the 7 arm + 2 finger joints
@@ -47,6 +49,7 @@ close()
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import shutil
@@ -671,6 +674,16 @@ class World:
 
     def step_for(self, seconds):
         self.step(max(0, int(round(seconds / self.dt))))
+
+    @contextlib.contextmanager
+    def profile_timings(self, stem: str):
+        """Bullet's own profile timings (its BT_PROFILE scopes) of the steps inside, written by
+        Bullet to stem_<k>.json (k counts the server's logging sessions)."""
+        log = self._p.startStateLogging(pybullet.STATE_LOGGING_PROFILE_TIMINGS, stem)
+        try:
+            yield
+        finally:
+            self._p.stopStateLogging(log)
 
     # ----------------------------------------------------------------------------- camera
     def camera_pose(self) -> np.ndarray:

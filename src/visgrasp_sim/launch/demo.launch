@@ -74,7 +74,7 @@
   </node>
 
   <node if="$(eval arg('record_bag') != '')" pkg="rosbag" type="record" name="recorder"
-        args="-O $(arg record_bag) /pick_and_place/goal /pick_and_place/feedback /pick_and_place/result /grasp_controller/state /sim/object_state /franka_gripper/move/goal /franka_gripper/grasp/goal /perception/tracked_points"/>
+        args="-O $(arg record_bag) /pick_and_place/goal /pick_and_place/feedback /pick_and_place/result /grasp_controller/state /sim/object_state /franka_gripper/move/goal /franka_gripper/grasp/goal /perception/tracked_points /equilibrium_pose"/>
 
   <node if="$(arg driver)" pkg="visgrasp_control" type="pick_place_demo" name="pick_place_demo"
         output="screen" required="true">

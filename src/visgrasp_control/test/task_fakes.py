@@ -62,6 +62,7 @@ class FakeWorld:
         self.gripper_move_heights = []  # hand z at each gripper_move
         self.stall_in_phase: str | None = None  # the arm stops following in this task phase
         self.scaling_wobble = 0.0  # s_f amplitude while grasping: the object does not follow
+        self.squeeze_scaling = 1.0  # s_f factor while the law grasps (the squeeze's own shrink)
         self.publish_states = True
         self.squeeze_limited = False  # reported by the fake controller in every state
         self.dissimilarity = 62.0  # >= 0.8 x the reference 75: the dwell ends on settling
@@ -237,6 +238,8 @@ class FakeWorld:
             scaling = 0.8
         if self.slip_in_phase is not None and self.phase_log[-1:] == [self.slip_in_phase]:
             scaling = 0.8
+        if self.controller_phase in (PHASE_GRASPING, PHASE_CONVERGED) and self.tracking:
+            scaling *= self.squeeze_scaling
         scaling -= self.scaling_wobble * (1 + math.sin(self.seq))
         swinging = self.swing_in_phase is not None and self.phase_log[-1:] == [self.swing_in_phase]
         self.seq += 1

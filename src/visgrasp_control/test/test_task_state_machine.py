@@ -732,6 +732,27 @@ def test_object_left_behind_in_the_slow_lift_is_grasped_again(tmp_path):
     assert result.success and result.regrasps == 0, result.reason
 
 
+def test_the_squeeze_before_the_slow_lift_is_no_receding(tmp_path):
+    """A squeezed mozzarella's points close up across the fingers before the lift (s_f 0.86
+    here, below the slip rule's 0.88) and the law sits at its squeeze floor: held, not left
+    behind, since s_f does not fall in the lift (benchmark seed 17, stop 30: such false slips
+    grasped a held ball twice more, each time tighter, and crushed it)."""
+    timeouts = {"total": 120.0, "converge": 20.0}
+    world = left_behind_world(200.0)
+    world.slip_after_z = None
+    world.squeeze_scaling, world.squeeze_limited = 0.86, True
+    task, _ = make_task(world, tmp_path, timeouts=timeouts, regrasp={"attempts": 0})
+    result = task.run(Goal("lettuce"))
+    assert result.success and result.regrasps == 0, result.reason
+    # Left behind after such a squeeze: s_f 0.86 x 0.8, 0.8 of its value when the lift began.
+    world = left_behind_world(80.0)
+    world.squeeze_scaling, world.squeeze_limited = 0.86, True
+    task, _ = make_task(world, tmp_path, timeouts=timeouts, regrasp={"attempts": 0})
+    result = task.run(Goal("lettuce"))
+    assert result.reason.startswith("slip_detected: the object stayed behind in the slow lift")
+    assert "0.800 of its value when the lift began" in result.reason, result.reason
+
+
 def test_regrasp_gives_up_after_its_attempts(tmp_path):
     world = FakeWorld()
     world.slip_after_z = 0.17  # slips however firm

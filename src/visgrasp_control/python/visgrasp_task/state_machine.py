@@ -410,6 +410,9 @@ class GraspMonitor:
         # the fingers closed (in rigid mode a falling s_f is what closes them).
         self.lifting = False
         self.behind = SlipStreak(config.slip.frames)
+        # s_f when the slow lift began (until_converged's first state): the squeeze before it
+        # shrinks the points across the fingers too, which is no receding.
+        self.lift_start_scaling: float | None = None
         self.reference_scaling: float | None = None
         self.states_seen = 0
         self.dissimilarities: list[float] = []
@@ -459,16 +462,21 @@ class GraspMonitor:
         # D tracks D_ref the law tightens on it (D_ref grows with 1 - s_f); once the view change
         # lifts D well above D_ref, the law opens instead: the object stays behind, a slip. So
         # it does when the law may squeeze no more (its max_squeeze floor) and s_f still falls.
+        # The fall counts from the lift's start: a squeezed ball's points had already closed up
+        # across the fingers by 3-4 % before it, and held balls read as left behind.
         sf, d, d_ref = state.scaling_factor, state.dissimilarity, state.reference_dissimilarity
+        if self.lift_start_scaling is None and math.isfinite(sf) and sf > 0:
+            self.lift_start_scaling = sf
+        receded = sf / self.lift_start_scaling if self.lift_start_scaling else math.nan
         too_low = (
             self.lifting
-            and sf < 1.0 - self.config.slip.drop
+            and receded < 1.0 - self.config.slip.drop
             and (d > self.config.slip.behind_d_ratio * d_ref or state.squeeze_limited)
         )
         limit = ", at the squeeze limit" if state.squeeze_limited else ""
         detail = (
-            f"the object stayed behind in the slow lift (s_f {sf:.3f}, D {d:.0f}/{d_ref:.0f}"
-            f"{limit})"
+            f"the object stayed behind in the slow lift (s_f {sf:.3f}, {receded:.3f} of its "
+            f"value when the lift began, D {d:.0f}/{d_ref:.0f}{limit})"
         )
         self.behind.update(too_low, detail)
         if state.phase == PHASE_CONVERGED:

@@ -54,6 +54,7 @@ class FakeWorld:
         self.lose_points_grasps = math.inf  # both losses above: in this many grasps (starts)
         self.bad_frames: set[int] = set()  # frames reported as FAULT too_few_points
         self.slip_after_z: float | None = None  # s_f drops once the hand is this high ...
+        self.behind_scaling = 0.8  # ... to this
         self.slip_in_phase: str | None = None  # ... or in this task phase
         self.swing_in_phase: str | None = None  # the held points close up along y (a pivot)
         self.holds_from_d_min: float | None = None  # ... unless the grasp's D_min is this high
@@ -235,7 +236,7 @@ class FakeWorld:
             self.narrowest_per_grasp[-1] = min(self.narrowest_per_grasp[-1], measured)
         held = self.holds_from_d_min is not None and self.started_d_min >= self.holds_from_d_min
         if self.slip_after_z is not None and self.hand.position[2] > self.slip_after_z and not held:
-            scaling = 0.8
+            scaling = self.behind_scaling
         if self.slip_in_phase is not None and self.phase_log[-1:] == [self.slip_in_phase]:
             scaling = 0.8
         if self.controller_phase in (PHASE_GRASPING, PHASE_CONVERGED) and self.tracking:

@@ -751,6 +751,15 @@ def test_the_squeeze_before_the_slow_lift_is_no_receding(tmp_path):
     result = task.run(Goal("lettuce"))
     assert result.reason.startswith("slip_detected: the object stayed behind in the slow lift")
     assert "0.800 of its value when the lift began" in result.reason, result.reason
+    # s_f above 1 when the lift began (the filter's lag, noise) counts from 1: receding to
+    # 0.90, within the rule's 12 %, is no slip (from 1.05 it would be 0.857).
+    world = left_behind_world(80.0)
+    world.squeeze_scaling, world.squeeze_limited = 1.05, True
+    world.behind_scaling = 0.9 / 1.05
+    regrasp = {"attempts": 0, "after_slow_lift_top": False}
+    task, _ = make_task(world, tmp_path, timeouts=timeouts, regrasp=regrasp)
+    result = task.run(Goal("lettuce"))
+    assert result.success and result.regrasps == 0, result.reason
 
 
 def test_regrasp_gives_up_after_its_attempts(tmp_path):

@@ -410,8 +410,8 @@ class GraspMonitor:
         # the fingers closed (in rigid mode a falling s_f is what closes them).
         self.lifting = False
         self.behind = SlipStreak(config.slip.frames)
-        # s_f when the slow lift began (until_converged's first state): the squeeze before it
-        # shrinks the points across the fingers too, which is no receding.
+        # s_f when the slow lift began (until_converged's first state), at most 1: the squeeze
+        # before it shrinks the points across the fingers too, which is no receding.
         self.lift_start_scaling: float | None = None
         self.reference_scaling: float | None = None
         self.states_seen = 0
@@ -463,10 +463,11 @@ class GraspMonitor:
         # lifts D well above D_ref, the law opens instead: the object stays behind, a slip. So
         # it does when the law may squeeze no more (its max_squeeze floor) and s_f still falls.
         # The fall counts from the lift's start: a squeezed ball's points had already closed up
-        # across the fingers by 3-4 % before it, and held balls read as left behind.
+        # across the fingers by 3-4 % before it, and held balls read as left behind. Never from
+        # above 1 (noise, the filter's lag): the rule is then no stricter than from G0.
         sf, d, d_ref = state.scaling_factor, state.dissimilarity, state.reference_dissimilarity
         if self.lift_start_scaling is None and math.isfinite(sf) and sf > 0:
-            self.lift_start_scaling = sf
+            self.lift_start_scaling = min(1.0, sf)
         receded = sf / self.lift_start_scaling if self.lift_start_scaling else math.nan
         too_low = (
             self.lifting

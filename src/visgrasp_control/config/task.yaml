@@ -118,6 +118,12 @@ slip: {drop: 0.12, frames: 4,              # s_f fall = slip; a held soft ball s
 # with the pads slid off them converged there, and the hand lifted nothing).
 regrasp: {attempts: 2, d_min_factor: 1.5, max_squeeze: 0.35, max_extra_squeeze: 0.15,
           min_extra_squeeze: 0.08, after_tracks_lost: true, after_slow_lift_top: true}
+# Deformable, width held after convergence: when D there is above d_ratio x D_ref (the slow
+# lift dragged the object's surface with the pads and the law opened on it, up to its re-open
+# cap), the fingers close back to the narrowest width measured in that slow lift before the fast
+# lift, if more than min_gap away (stop 30: croissants that fell in the lift's hold or the
+# transport were held 2.7-2.8 mm wider than their narrowest). d_ratio 0 = off.
+reclose: {d_ratio: 1.5, min_gap: 0.001, speed: 0.02}
 # Calibration trial (the paper's upward trial): the controller's D_min ramps from start_d_min at
 # d_min_rate [1/s] while the arm lifts; D over the first `window` frames with s_f steady, after
 # min_lift [m] of lift (its own gate, not the grasp's min_converge_lift), is D_min.

@@ -70,6 +70,7 @@ class FakeWorld:
         self.closed_width = 0.02
         self.closed_width_per_grasp: list[float] = []  # overrides closed_width, grasp by grasp
         self.blocked_width: float | None = None  # measured width stops here; the law closes on
+        self.reopen_above_z: tuple[float, float] | None = None  # (z, width): the law opens there
         self.grasped_after: int | None = 30  # frames from contact (rigid) to the grasp's success
         self.contact_frames = 0
         # The controller's law parameters (dynamic_reconfigure); None: cannot be read.
@@ -231,6 +232,9 @@ class FakeWorld:
                 per_grasp = self.closed_width_per_grasp
                 closed = per_grasp[grasp] if grasp < len(per_grasp) else self.closed_width
                 self.width = max(closed, self.width - 0.001)
+                reopen = self.reopen_above_z
+                if reopen is not None and self.hand.position[2] > reopen[0]:
+                    self.width = reopen[1]
             self.controller_phase = phase
             measured = max(self.width, self.blocked_width or 0.0)
             self.narrowest_per_grasp[-1] = min(self.narrowest_per_grasp[-1], measured)

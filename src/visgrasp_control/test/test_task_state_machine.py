@@ -762,6 +762,78 @@ def test_the_squeeze_before_the_slow_lift_is_no_receding(tmp_path):
     assert result.success and result.regrasps == 0, result.reason
 
 
+def reopening_world(dissimilarity, reopened_width):
+    # The law closes to 20 mm, then opens to reopened_width once the slow lift has risen 4 mm.
+    world = FakeWorld()
+    world.converge_after = 150
+    world.dissimilarity = dissimilarity
+    world.reopen_above_z = (HAND_Z + 0.004, reopened_width)
+    return world
+
+
+def test_a_law_opened_by_the_slow_lift_closes_back_before_the_lift(tmp_path):
+    """D far above D_ref at convergence (the slow lift dragged a croissant's surface with the
+    pads; stop 30's that fell later were held 2.7-2.8 mm wider than their narrowest): the
+    fingers go back to the slow lift's narrowest width before the fast lift."""
+    reclose = {"d_ratio": 1.5, "min_gap": 0.001, "speed": 0.02}
+    world = reopening_world(200.0, 0.0235)
+    task, _ = make_task(world, tmp_path, reclose=reclose)
+    result = task.run(Goal("croissant"))
+    assert result.success and result.regrasps == 0, result.reason
+    closes = [i for i, call in enumerate(world.gripper_calls) if call == (0.02, 0.02)]
+    assert len(closes) == 1, world.gripper_calls
+    # At the slow lift's height, before the fast lift, the law stopped (the fake asserts it).
+    assert HAND_Z < world.gripper_move_heights[closes[0]] < HAND_Z + 0.05
+    assert result.final_width == pytest.approx(0.02)
+    assert "closed from 23.5 to 20.0 mm before the lift" in result.reason_detail
+    # D near D_ref: the law settled at its reference, the opening was its own; held as it is.
+    world = reopening_world(62.0, 0.0235)
+    task, _ = make_task(world, tmp_path, reclose=reclose)
+    result = task.run(Goal("croissant"))
+    assert result.success and result.final_width == pytest.approx(0.0235), result.reason
+    assert all(call[1] != 0.02 for call in world.gripper_calls), world.gripper_calls
+    # Within min_gap of the narrowest, or reclose off (d_ratio 0): no move either.
+    for width, params in ((0.0205, reclose), (0.0235, {"d_ratio": 0.0})):
+        world = reopening_world(200.0, width)
+        task, _ = make_task(world, tmp_path, reclose=params)
+        result = task.run(Goal("croissant"))
+        assert result.success and result.final_width == pytest.approx(width), result.reason
+        assert all(call[1] != 0.02 for call in world.gripper_calls), world.gripper_calls
+    # Rigid mode never recloses (its law is the width itself).
+    world = reopening_world(200.0, 0.0235)
+    task, _ = make_task(world, tmp_path, reclose=reclose)
+    result = task.run(Goal("bottle", mode_override=MODE_RIGID))
+    assert all(call[1:] != (0.02,) for call in world.gripper_calls), world.gripper_calls
+
+
+def test_a_failed_reclose_keeps_the_grip_it_had(tmp_path):
+    world = reopening_world(200.0, 0.0235)
+    task, _ = make_task(world, tmp_path, reclose={"d_ratio": 1.5})
+    fails = {"n": 0}
+    move = world.gripper_move
+
+    def move_failing_when_closing(width, speed, timeout):
+        if width < 0.03:
+            fails["n"] += 1
+            world.gripper_calls.append((width, speed))
+            return False, "move stalled"
+        return move(width, speed, timeout)
+
+    world.gripper_move = move_failing_when_closing
+    result = task.run(Goal("croissant"))
+    assert fails["n"] == 1 and result.success, result.reason
+    assert "failed (move stalled), held as it was" in result.reason_detail
+    assert result.final_width == pytest.approx(0.0235)
+
+
+@pytest.mark.parametrize(
+    "reclose", [{"d_ratio": 0.5}, {"d_ratio": float("nan")}, {"min_gap": -0.001}, {"speed": 0.0}]
+)
+def test_bad_reclose_parameters_are_refused(reclose):
+    with pytest.raises(ConfigError, match="reclose"):
+        config_from_dict({"reclose": reclose})
+
+
 def test_regrasp_gives_up_after_its_attempts(tmp_path):
     world = FakeWorld()
     world.slip_after_z = 0.17  # slips however firm

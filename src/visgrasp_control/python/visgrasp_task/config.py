@@ -110,6 +110,18 @@ class RegraspParams:
 
 
 @dataclass
+class RecloseParams:
+    """Deformable, width held after convergence: the slow lift drags a soft object's surface
+    with the pads and D rises far above D_ref; the law reads that as over-squeeze and opens (up
+    to its re-open cap). Before the fast lift the fingers go back to the narrowest width the
+    slow lift measured, where the object already bore the squeeze."""
+
+    d_ratio: float = 0.0  # D above this x D_ref at convergence; 0 = off
+    min_gap: float = 0.001  # [m] only when held more than this wider than the narrowest width
+    speed: float = 0.02  # [m/s] finger speed of the move
+
+
+@dataclass
 class Workspace:
     """Box (world frame) every grasp-point position must stay in: pick and place footprints and
     each hand target on the way (approach, descent, lift, transport, retreat)."""
@@ -204,6 +216,7 @@ class TaskConfig:
     calibration: CalibrationParams = field(default_factory=CalibrationParams)
     workspace: Workspace = field(default_factory=Workspace)
     regrasp: RegraspParams = field(default_factory=RegraspParams)
+    reclose: RecloseParams = field(default_factory=RecloseParams)
 
     def grasp_height_for(self, object_text: str) -> float:
         return float(self.grasp_heights.get(object_text, self.grasp_height))
@@ -281,6 +294,13 @@ class TaskConfig:
             raise ConfigError("slip.drop must be in (0, 1)")
         if not (math.isfinite(self.slip.behind_d_ratio) and self.slip.behind_d_ratio >= 1):
             raise ConfigError("slip.behind_d_ratio must be >= 1")
+        reclose = self.reclose
+        if not (math.isfinite(reclose.d_ratio) and (reclose.d_ratio == 0 or reclose.d_ratio >= 1)):
+            raise ConfigError(f"reclose.d_ratio must be 0 (off) or >= 1, got {reclose.d_ratio}")
+        if not (math.isfinite(reclose.min_gap) and 0 <= reclose.min_gap < 0.02):
+            raise ConfigError(f"reclose.min_gap must be in [0, 0.02) m, got {reclose.min_gap}")
+        if not (math.isfinite(reclose.speed) and 0 < reclose.speed <= 0.2):
+            raise ConfigError(f"reclose.speed must be in (0, 0.2] m/s, got {reclose.speed}")
         if not (0 < self.slip.axis_min_share <= 1):
             raise ConfigError("slip.axis_min_share must be in (0, 1]")
         if not (math.isfinite(self.slip.max_shift) and self.slip.max_shift > 0):

@@ -417,6 +417,7 @@ class GraspMonitor:
         self.states_seen = 0
         self.dissimilarities: list[float] = []
         self.narrowest_width = math.inf  # measured in the slow lift (until_converged)
+        self.converged_state: GraspSnapshot | None = None  # the state that ended until_converged
 
     def _new_state(self, state: GraspSnapshot | None) -> bool:
         if state is None or state.seq == self.last_seq:
@@ -484,6 +485,7 @@ class GraspMonitor:
             self.converged_count += 1
             if self.converged_count >= self.config.converged_frames:
                 self.reference_scaling = state.scaling_factor
+                self.converged_state = state
                 return MONITOR_DONE
         else:
             self.converged_count = 0
@@ -736,6 +738,7 @@ class PickAndPlaceTask:
             monitor = self._start_grasp(goal.prompt, mode, object_text, d_min)
             try:
                 self._grasp_while_lifting(mode, pick, monitor)
+                self._reclose_after_reopening(mode, monitor)
                 slip_monitor = self._slip_monitor(monitor)
                 self._lift(pick, slip_monitor)
                 break
@@ -811,6 +814,35 @@ class PickAndPlaceTask:
             watch.update(self.io.tracked_points(), judge_swing=self._phase == "lift")
 
         return slip_monitor
+
+    def _reclose_after_reopening(self, mode: int, monitor: GraspMonitor) -> None:
+        """Deformable, width held: the slow lift drags the object's surface with the pads, D
+        climbs far above D_ref and the law opens (stop 30: croissants that fell in the lift's
+        hold or the transport were held 2.7-2.8 mm wider than their narrowest, at 39-40 mm).
+        Before the fast lift the fingers go back to the narrowest width of the slow lift, a
+        squeeze the object already bore there (config reclose)."""
+        params, state = self.config.reclose, monitor.converged_state
+        if mode != MODE_DEFORMABLE or params.d_ratio <= 0 or state is None:
+            return
+        if not self.config.hold_after_converged:
+            return  # the law runs on and would open again
+        narrowest, held = monitor.narrowest_width, state.measured_width
+        pushed_open = state.dissimilarity > params.d_ratio * state.reference_dissimilarity
+        if not (pushed_open and math.isfinite(narrowest) and math.isfinite(held)):
+            return
+        limits = self.config.gripper
+        target = min(max(narrowest, limits.min_width), limits.max_width)
+        if held - target <= params.min_gap:
+            return
+        self._stop_controller(hold=True)
+        ok, error = self.io.gripper_move(target, params.speed, self.config.timeouts.gripper)
+        note = f"closed from {held * 1000:.1f} to {target * 1000:.1f} mm before the lift"
+        self._add_detail(note if ok else f"{note} failed ({error}), held as it was")
+        self._record_width()
+
+    def _add_detail(self, note: str) -> None:
+        detail = self._result.reason_detail
+        self._result.reason_detail = f"{detail}; {note}" if detail else note
 
     def _set_regrasp_squeeze_bound(self) -> None:
         """A first grasp held at the squeeze floor may have been too gentle to lift the object
@@ -1100,9 +1132,7 @@ class PickAndPlaceTask:
                 if label is None:
                     raise
                 if label not in self._result.reason_detail:
-                    note = f"{label} ({failure.detail})"
-                    detail = self._result.reason_detail
-                    self._result.reason_detail = f"{detail}; {note}" if detail else note
+                    self._add_detail(f"{label} ({failure.detail})")
                 return None
 
         return placing

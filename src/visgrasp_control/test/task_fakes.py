@@ -57,6 +57,7 @@ class FakeWorld:
         self.behind_scaling = 0.8  # ... to this
         self.slip_in_phase: str | None = None  # ... or in this task phase
         self.swing_in_phase: str | None = None  # the held points close up along y (a pivot)
+        self.slide_in_phase: str | None = None  # the held points run 30 px down the image
         self.holds_from_d_min: float | None = None  # ... unless the grasp's D_min is this high
         self.started_d_min = 0.0
         self.narrowest_per_grasp: list[float] = []  # measured width while each grasp's law ran
@@ -248,7 +249,8 @@ class FakeWorld:
         scaling -= self.scaling_wobble * (1 + math.sin(self.seq))
         swinging = self.swing_in_phase is not None and self.phase_log[-1:] == [self.swing_in_phase]
         self.seq += 1
-        self._publish_points(scaling, 0.6 if swinging and not held else 1.0)
+        sliding = self.slide_in_phase is not None and self.phase_log[-1:] == [self.slide_in_phase]
+        self._publish_points(scaling, 0.6 if swinging and not held else 1.0, sliding and not held)
         blocked = self.blocked_width is not None and self.width < self.blocked_width
         rigid = self.controller_mode == MODE_RIGID and self.controller_phase != PHASE_IDLE
         contact = blocked and rigid
@@ -274,7 +276,7 @@ class FakeWorld:
             gripper_grasped=grasped,
         )
 
-    def _publish_points(self, scaling, rows=1.0):
+    def _publish_points(self, scaling, rows=1.0, slid=False):
         if not self.tracking:
             return
         stalled = self.points_stall_above_z is not None
@@ -285,6 +287,7 @@ class FakeWorld:
         if self.object_points is None or self.grasp_started:
             square = np.array([[-20.0, -20.0], [20.0, -20.0], [20.0, 20.0], [-20.0, 20.0]])
             pixels, visible = 180 + scaling * square * [1.0, rows], np.ones(4, dtype=bool)
+            pixels += [0.0, 30.0 if slid else 0.0]
         else:
             camera = np.linalg.inv(self.hand.matrix())
             local = self.object_points @ camera[:3, :3].T + camera[:3, 3]

@@ -476,6 +476,25 @@ def test_a_swing_in_the_lift_is_grasped_again_and_one_in_the_transport_is_carrie
     assert result.success and result.regrasps == 0, result.reason
 
 
+@pytest.mark.parametrize("phase", ["lift", "transport"])
+def test_a_slide_in_the_lift_is_grasped_again_and_one_in_the_transport_is_carried(tmp_path, phase):
+    # The held points run 30 px (1.06 x their spread) down the image until the grasp's D_min is
+    # raised. In the transport held objects turned in the grip that far (0.50-0.53, stop 31).
+    world = FakeWorld()
+    world.slide_in_phase = phase
+    world.holds_from_d_min = 14.0
+    task, _ = make_task(world, tmp_path)
+    result = task.run(Goal("lettuce"))
+    assert result.success, result.reason
+    phases = [p for p, _ in result.phases]
+    if phase == "transport":
+        assert result.regrasps == 0 and "regrasp" not in phases
+        return
+    assert result.regrasps == 1 and "across the image" in result.reason_detail
+    regrasp = phases.index("regrasp")
+    assert phases[regrasp - 1 : regrasp + 3] == ["lift", "regrasp", "detect", "grasp"]
+
+
 def test_lift_hold_must_be_a_short_nonnegative_time():
     for bad in (-0.1, float("nan"), 11.0):
         with pytest.raises(ConfigError, match="lift_hold"):

@@ -213,13 +213,14 @@ class HeldObjectWatch:
 
     Used after convergence while the law is stopped (width held): a held object keeps its image
     size and place, an object slipping out of the fingers recedes from the wrist camera and
-    shrinks along both image axes (see receding_scaling) or slides across the image
-    (image_shift beyond slip.max_shift); in the lift and its hold, one pivoting about the pads
-    foreshortens along one axis (swing_ratio beyond slip.max_swing). New frames without a
-    verdict (fewer than min_points of the reference's points visible, shift_min_points where
+    shrinks along both image axes (see receding_scaling) or slides across the image (image_shift
+    beyond slip.max_shift), and one pivoting about the pads foreshortens along one axis
+    (swing_ratio beyond slip.max_swing); the slide and the swing are judged in the lift and its
+    hold only (the transport's accelerations turn held objects in the grip). New frames without
+    a verdict (fewer than min_points of the reference's points visible, shift_min_points where
     set) for timeouts.tracks_lost, or no new frame for timeouts.state_stale, and the object is
-    no longer watched: tracks_lost (a croissant that slid out during the lift carried its
-    points off the bottom of the image, and the task went on to "place" it). Down to
+    no longer watched: tracks_lost (a croissant that slid out during the lift carried its points
+    off the bottom of the image, and the task went on to "place" it). Down to
     slip.shift_min_points of them, the points left are still watched for a slide or a shrink,
     which is a slip (grasp again), not a loss, and in place they are a verdict (a held
     croissant's sagging end carried one of its last three points off the image, and the goal
@@ -236,9 +237,10 @@ class HeldObjectWatch:
         self.last_scaling = float("nan")
         self.verdict_time = self.frame_time = clock()
 
-    def update(self, frame: TrackedFrame | None, judge_swing: bool = True) -> None:
-        """judge_swing: a swing (slip.max_swing) counts as a slip on this frame."""
-        self._judge(frame, judge_swing)
+    def update(self, frame: TrackedFrame | None, in_lift: bool = True) -> None:
+        """in_lift: a swing (slip.max_swing) or a slide (slip.max_shift) counts as a slip on this
+        frame; otherwise only a shrink does."""
+        self._judge(frame, in_lift)
         now, timeouts = self.clock(), self.config.timeouts
         if now - self.frame_time > timeouts.state_stale:
             raise PerceptionStalled(
@@ -250,7 +252,7 @@ class HeldObjectWatch:
                 f"held object's points not tracked for {self.frame_time - self.verdict_time:.2f} s",
             )
 
-    def _judge(self, frame: TrackedFrame | None, judge_swing: bool) -> None:
+    def _judge(self, frame: TrackedFrame | None, in_lift: bool) -> None:
         if frame is None or frame.seq == self.last_seq:
             return
         self.last_seq = frame.seq
@@ -282,7 +284,9 @@ class HeldObjectWatch:
         self.verdict_time = self.clock()
         if full:
             self.last_scaling = scaling
-        swing = swing_ratio(ratios) if full and judge_swing else 1.0
+        swing = swing_ratio(ratios) if full and in_lift else 1.0
+        if not in_lift:
+            shift = 0.0
         if scaling < 1.0 - slip.drop:
             self.low.update(True, f"scaling factor of the held object fell to {scaling:.3f}{note}")
         elif slip.max_swing and swing < 1.0 - slip.max_swing:
@@ -809,9 +813,10 @@ class PickAndPlaceTask:
         watch.update(self.io.tracked_points())
 
         def slip_monitor(_state):
-            # A swing in the lift or its hold (arm still) is a slip; the transport's accelerations
-            # swing a held object about the pads.
-            watch.update(self.io.tracked_points(), judge_swing=self._phase == "lift")
+            # A swing or a slide in the lift or its hold is a slip. The transport's accelerations
+            # swing and turn a held object about the pads: points of held ones moved 0.50-0.53 x
+            # their spread there (stop 30-31 bags, held in the ground truth).
+            watch.update(self.io.tracked_points(), in_lift=self._phase == "lift")
 
         return slip_monitor
 

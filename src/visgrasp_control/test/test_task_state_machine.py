@@ -337,6 +337,7 @@ def test_a_slow_lift_that_reaches_its_top_unconverged_is_grasped_again(
     assert "grasped again after: slip_detected: not converged in 50 mm of slow lift" in (
         result.reason_detail
     )
+    assert result.reason_detail.count("grasped again after") == 2  # the first one's kept
     rigid = FakeWorld()
     rigid.converge_after, rigid.blocked_width = 400, 0.05
     task, _ = make_task(rigid, tmp_path, regrasp=regrasp, timeouts=timeouts)

@@ -758,7 +758,7 @@ class PickAndPlaceTask:
             self._set_regrasp_width_window(mode, monitor.narrowest_width)
             self._result.regrasps += 1
             self._result.d_min = d_min
-            self._result.reason_detail = f"grasped again after: {slipped}"
+            self._add_detail(f"grasped again after: {slipped}")  # each grasp's notes kept
         self._transport_and_place(place, pick, height, slip_monitor)
 
     def _may_grasp_again(self, failure: TaskFailure) -> bool:

@@ -453,11 +453,17 @@ def test_a_slip_at_the_top_of_the_lift_is_seen_in_its_hold_and_grasped_again(tmp
 
 
 @pytest.mark.parametrize("phase", ["lift", "transport"])
-def test_a_swing_in_the_lift_is_grasped_again_and_one_in_the_transport_is_carried(tmp_path, phase):
-    # The held points close up to 0.6 along one image axis (a pivot about the pads) until the
-    # grasp's D_min is raised; the transport's accelerations swing held objects too.
+@pytest.mark.parametrize(
+    "motion, detail", [("swing", "swung in the grip"), ("slide", "across the image")]
+)
+def test_a_swing_or_slide_in_the_lift_is_grasped_again_and_in_the_transport_carried(
+    tmp_path, motion, detail, phase
+):
+    # Until the grasp's D_min is raised, the held points close up to 0.6 along one image axis
+    # (swing: a pivot about the pads) or run 30 px, 1.06 x their spread, down the image (slide).
+    # The transport's accelerations swing and turn held objects (shift 0.50-0.53, stop 30-31).
     world = FakeWorld()
-    world.swing_in_phase = phase
+    setattr(world, f"{motion}_in_phase", phase)
     world.holds_from_d_min = 14.0
     task, _ = make_task(world, tmp_path, slip={"max_swing": 0.3})
     result = task.run(Goal("lettuce"))
@@ -466,34 +472,18 @@ def test_a_swing_in_the_lift_is_grasped_again_and_one_in_the_transport_is_carrie
     if phase == "transport":
         assert result.regrasps == 0 and "regrasp" not in phases
         return
-    assert result.regrasps == 1 and "swung in the grip" in result.reason_detail
+    assert result.regrasps == 1 and detail in result.reason_detail
     regrasp = phases.index("regrasp")
     assert phases[regrasp - 1 : regrasp + 3] == ["lift", "regrasp", "detect", "grasp"]
+
+
+def test_a_swing_in_the_lift_is_carried_with_the_swing_rule_off(tmp_path):
     world = FakeWorld()
     world.swing_in_phase = "lift"
     world.holds_from_d_min = 14.0
-    task, _ = make_task(world, tmp_path, slip={"max_swing": 0.0})  # off: carried on
+    task, _ = make_task(world, tmp_path, slip={"max_swing": 0.0})
     result = task.run(Goal("lettuce"))
     assert result.success and result.regrasps == 0, result.reason
-
-
-@pytest.mark.parametrize("phase", ["lift", "transport"])
-def test_a_slide_in_the_lift_is_grasped_again_and_one_in_the_transport_is_carried(tmp_path, phase):
-    # The held points run 30 px (1.06 x their spread) down the image until the grasp's D_min is
-    # raised. In the transport held objects turned in the grip that far (0.50-0.53, stop 31).
-    world = FakeWorld()
-    world.slide_in_phase = phase
-    world.holds_from_d_min = 14.0
-    task, _ = make_task(world, tmp_path)
-    result = task.run(Goal("lettuce"))
-    assert result.success, result.reason
-    phases = [p for p, _ in result.phases]
-    if phase == "transport":
-        assert result.regrasps == 0 and "regrasp" not in phases
-        return
-    assert result.regrasps == 1 and "across the image" in result.reason_detail
-    regrasp = phases.index("regrasp")
-    assert phases[regrasp - 1 : regrasp + 3] == ["lift", "regrasp", "detect", "grasp"]
 
 
 def test_lift_hold_must_be_a_short_nonnegative_time():

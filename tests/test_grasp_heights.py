@@ -1,6 +1,5 @@
 """The task's per-object grasp heights keep the Franka Hand's palm off the objects' tops."""
 
-import importlib.util
 import os
 
 import pytest
@@ -11,20 +10,14 @@ catalogue = pytest.importorskip("visgrasp_sim.catalogue")
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 TASK = os.path.join(ROOT, "src", "visgrasp_control", "config", "task.yaml")
-BENCH = os.path.join(ROOT, "tests", "bench", "grasp_benchmark.py")
 
 
-def benchmark_jitter() -> dict:
-    spec = importlib.util.spec_from_file_location("grasp_benchmark", BENCH)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.JITTER
-
-
-def test_objects_grasped_above_their_middle_clear_the_palm_at_the_benchmark_size_jitter():
+def test_objects_grasped_above_their_middle_clear_the_palm_at_the_benchmark_size_jitter(
+    grasp_benchmark,
+):
     # A round object is held at or below its middle, where the palm is at or near its top by
     # geometry (lettuce: pads at 0.025 m, palm at its 0.06 m top): see the next test.
-    size_jitter = benchmark_jitter()["size_jitter"]
+    size_jitter = grasp_benchmark.JITTER["size_jitter"]
     with open(TASK) as handle:
         heights = yaml.safe_load(handle)["grasp_heights"]
     objects = catalogue.load_catalogue()
@@ -51,12 +44,12 @@ def tallest_stiffest_seed(objects, name, jitter):
 
 
 @pytest.mark.parametrize("name", ["lettuce", "mozzarella"])
-def test_round_soft_objects_sag_clear_of_the_palm_at_their_grasp_height(name):
+def test_round_soft_objects_sag_clear_of_the_palm_at_their_grasp_height(name, grasp_benchmark):
     # By geometry the palm is at (lettuce) or just above (mozzarella) a nominal top, and inside a
     # 5 % taller one; settled on the table, the balls' own weight lowers their tops by ~5-6 mm.
     with open(TASK) as handle:
         pads_height = yaml.safe_load(handle)["grasp_heights"][name]
-    bench = benchmark_jitter()
+    bench = grasp_benchmark.JITTER
     jitter = catalogue.Jitter(size=bench["size_jitter"], stiffness=bench["stiffness_jitter"])
     with world.World(camera_config={"width": 160, "height": 120, "rate": 30.0}) as sim:
         seed = tallest_stiffest_seed(sim.catalogue, name, jitter)

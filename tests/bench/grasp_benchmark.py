@@ -72,6 +72,13 @@ JITTER = {"pose_jitter": 0.5, "size_jitter": 0.05, "friction_jitter": 0.1, "stif
 SOFT = {"lettuce", "mozzarella", "croissant", "paper_towel_roll"}
 
 
+def catalogue_names() -> list[str]:
+    """The sim's catalogue (visgrasp_sim config/objects.yaml), which the demo stack loads."""
+    from visgrasp_sim.catalogue import load_catalogue
+
+    return load_catalogue().names
+
+
 def wait_for_sim_time(timeout: float) -> None:
     """rospy reads /use_sim_time once at init: wait until the launch has set it."""
     import rosgraph
@@ -114,6 +121,7 @@ def run_group(args) -> int:
                 seed = 1000 * trial + 17
                 ok, message = runner.reset(name, seed, **JITTER)
                 if not ok:
+                    print(f"bench: reset {name} seed {seed} failed: {message}", file=sys.stderr)
                     rows.append(
                         {
                             "method": method,
@@ -327,6 +335,10 @@ def main() -> int:
         parser.error(
             f"unknown methods {unknown}" if unknown else "--n must be >= 1, --first-trial >= 0"
         )
+    known = catalogue_names()
+    unknown = [name for name in args.objects.split(",") if name not in known]
+    if unknown:  # else every trial's reset fails and the table reads 0 % success
+        parser.error(f"unknown objects {unknown}; the catalogue has {known}")
     args.out = os.path.abspath(args.out)
     os.makedirs(args.out, exist_ok=True)
     if args.group:

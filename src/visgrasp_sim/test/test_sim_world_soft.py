@@ -105,6 +105,26 @@ def test_elongated_object_compression_counts_only_what_is_between_the_pads(world
     assert state.peak_squeeze == pytest.approx(squeeze_by_gap, abs=0.05)
 
 
+def test_pads_pressing_from_above_are_not_a_squeeze(world):
+    # Closed narrower than the croissant and lowered onto it (as onto one that fell out of the
+    # hand): both pads touch its top, but nothing is squeezed between them.
+    world.reset("croissant", initial_width=0.07)
+    start, quat = world.hand_pose()
+    for i in range(30):
+        world.set_hand_target(start + [0.0, 0.0, 0.06 * (i + 1) / 30], quat)
+        world.step_for(1.0 / 30)
+    world.set_gripper_width(0.038, 0.1)
+    world.step_for(0.6)
+    touched = False
+    for i in range(60):
+        world.set_hand_target(start + [0.0, 0.0, 0.06 - 0.07 * (i + 1) / 60], quat)
+        world.step_for(1.0 / 30)
+        touched |= world.ground_truth().in_contact
+    state = world.ground_truth()
+    assert touched and world.gripper_width() < world._rest_extent - 0.008
+    assert state.peak_squeeze < 0.1 and not state.damaged
+
+
 def test_soft_same_seed_same_trajectory():
     def run(seed):
         with World() as w:

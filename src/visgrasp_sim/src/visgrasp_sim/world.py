@@ -36,7 +36,8 @@ render(segmentation=True) -> Frame(rgb (H, W, 3) uint8, mask (H, W) uint8, depth
 camera : groundtruth.PinholeCamera;  camera_pose() -> 4x4 world_from_optical
 ground_truth(frame=None) -> GroundTruth (object pose, height above table, lifted, compression,
     slip, in_contact, points_world (N, 3), points_cam (N, 3), pixels (N, 2), visible (N,),
-    peak_squeeze and damaged: the squeeze window's upper edge, see objects.yaml damage_squeeze)
+    peak_squeeze (while both fingers press its sides) and damaged: the squeeze window's upper
+    edge, see objects.yaml damage_squeeze)
 profile_timings(stem) -> context manager: Bullet's profile timings of the steps inside are
     written to stem_<k>.json (Chrome trace events; what bench_soft counts solver iterations in)
 object_surface() -> (vertices (N, 3) world, triangles (M, 3)): the object's mesh as it is now
@@ -842,11 +843,26 @@ class World:
         proj = points @ axis
         return float(proj.max() - proj.min())
 
-    def _fingers_touch(self):
-        touching = []
-        for link in self._finger_idx:
-            touching.append(len(self._p.getContactPoints(self.robot, self.object, link)) > 0)
-        return all(touching)
+    def _finger_contacts(self):
+        return [self._p.getContactPoints(self.robot, self.object, i) for i in self._finger_idx]
+
+    def _fingers_touch(self, contacts=None):
+        return all(len(points) > 0 for points in contacts or self._finger_contacts())
+
+    def _fingers_press_sides(self, contacts=None):
+        """Both fingers push the object more along the closing axis than along the hand's
+        vertical (contact normals weighted by their forces): squeezed between the pads, not
+        pressed from above (descending pads resting on an object that fell read a squeeze by
+        their gap)."""
+        _, quat = self.hand_pose()
+        axes = quat_to_matrix(quat)
+        for points in contacts or self._finger_contacts():
+            force = np.zeros(3)
+            for point in points:
+                force += point[9] * np.asarray(point[7], float)  # normal force x normal on object
+            if not abs(force @ axes[:, 1]) > abs(force @ axes[:, 2]):
+                return False
+        return True
 
     def _extent_between_pads(self, points):
         return self._extent_along(self._pad_band(points), self.finger_axis())
@@ -857,10 +873,11 @@ class World:
         return 1.0 - min(extent, self.gripper_width()) / max(self._rest_extent, 1e-9)
 
     def _track_contact(self):
-        if not self._fingers_touch():
+        contacts = self._finger_contacts()
+        if not self._fingers_touch(contacts):
             self._contact_ref = None
             return
-        if self.spec.soft and self._rest_extent is not None:
+        if self.spec.soft and self._rest_extent is not None and self._fingers_press_sides(contacts):
             extent = self._extent_between_pads(self._all_nodes())
             self._peak_squeeze = max(self._peak_squeeze, self._squeeze(extent))
         hand = pose_matrix(*self.hand_pose())
@@ -892,8 +909,9 @@ class World:
             # Visible: the rendered surface at the pixel is the object, at the point's depth.
             seen = frame.depth[rows, cols]
             visible &= (np.abs(points_cam[:, 2] - seen) < 0.006) & (frame.mask[rows, cols] > 0)
-        in_contact = self._fingers_touch()
-        if self.spec.soft and in_contact:
+        contacts = self._finger_contacts()
+        in_contact = self._fingers_touch(contacts)
+        if self.spec.soft and in_contact and self._fingers_press_sides(contacts):
             self._peak_squeeze = max(self._peak_squeeze, self._squeeze(extent))
         limit = self.spec.damage_squeeze
         return GroundTruth(

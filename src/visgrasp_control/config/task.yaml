@@ -54,7 +54,9 @@ lift_hold: 2.0                            # [s] arm still at lift_height, slip w
                                           # transport; a slip there is grasped again (regrasp;
                                           # calibration goals: slip_detected); every method holds.
                                           # With 1 s two croissants that slid out late in the lift
-                                          # were seen 0.2-0.6 s into the transport
+                                          # were seen 0.2-0.6 s into the transport. It lasts on
+                                          # while the newest frame lacks the object's points
+                                          # (at most timeouts.tracks_lost)
 place_clearance: 0.004
 retreat_height: 0.06
 rate_hz: 50.0

@@ -33,6 +33,7 @@ class FakeWorld:
         self.width = 0.03
         self.commands: list[Pose] = []
         self.command_phases: list[str] = []  # the task phase of each command
+        self.command_times: list[float] = []  # and its time
         self.gripper_calls: list[tuple[float, float]] = []
         self.controller_calls: list[tuple] = []
         self.phase_log: list[str] = []
@@ -94,6 +95,11 @@ class FakeWorld:
         self.points_lost_above_z: float | None = None  # perception loses every point up there
         self.points_lost_in_phase: str | None = None  # ... or in this task phase
         self.points_stall_above_z: float | None = None  # no new tracked frame up there
+        # The object falls out once the hand has stood still this long in the lift (its hold):
+        # every point lost until the next grasp (in lose_points_grasps grasps).
+        self.points_lost_in_hold_after: float | None = None
+        self.fell_in_hold = False
+        self.last_command_time = 0.0
         self.next_frame = 0.0
         self.tracking = False
 
@@ -119,6 +125,8 @@ class FakeWorld:
         assert all(math.isfinite(v) for v in pose.position)
         self.commands.append(pose)
         self.command_phases.append(self.phase_log[-1] if self.phase_log else "")
+        self.command_times.append(self.time)
+        self.last_command_time = self.time
         stalled = self.stall_in_phase is not None and self.phase_log[-1:] == [self.stall_in_phase]
         if self.hand_follows and not stalled:
             self.hand = pose
@@ -155,6 +163,7 @@ class FakeWorld:
     def controller_start(self, mode, object_text, d_min, initial_width):
         self.controller_calls.append(("start", mode, object_text, d_min))
         self.grasp_started = True
+        self.fell_in_hold = False
         self.started_d_min = d_min
         self.narrowest_per_grasp.append(math.inf)
         self.controller_phase = PHASE_WAITING
@@ -297,10 +306,22 @@ class FakeWorld:
         lost_here = self.points_lost_in_phase is not None and self.phase_log[-1:] == [
             self.points_lost_in_phase
         ]
-        if lost_here or (
-            self.points_lost_above_z is not None
-            and self.hand.position[2] > self.points_lost_above_z
+        still = self.time - self.last_command_time
+        if (
+            self.points_lost_in_hold_after is not None
+            and self.phase_log[-1:] == ["lift"]
+            and still >= self.points_lost_in_hold_after
             and len(self.narrowest_per_grasp) <= self.lose_points_grasps
+        ):
+            self.fell_in_hold = True
+        if (
+            lost_here
+            or self.fell_in_hold
+            or (
+                self.points_lost_above_z is not None
+                and self.hand.position[2] > self.points_lost_above_z
+                and len(self.narrowest_per_grasp) <= self.lose_points_grasps
+            )
         ):
             visible = np.zeros(len(pixels), dtype=bool)
         self.points = TrackedFrame(self.seq, self.epoch, pixels, visible, "camera_optical_frame")

@@ -236,6 +236,7 @@ class HeldObjectWatch:
         self.low = SlipStreak(config.slip.frames)
         self.last_scaling = float("nan")
         self.verdict_time = self.frame_time = clock()
+        self.newest_frame_judged = False  # the newest frame gave a verdict (the object is seen)
 
     def update(self, frame: TrackedFrame | None, in_lift: bool = True) -> None:
         """in_lift: a swing (slip.max_swing) or a slide (slip.max_shift) counts as a slip on this
@@ -257,11 +258,13 @@ class HeldObjectWatch:
             return
         self.last_seq = frame.seq
         self.frame_time = self.clock()
+        self.newest_frame_judged = False
         if self.reference is None or frame.epoch != self.reference.epoch:
             if int(np.sum(frame.visible)) >= self.config.min_points:
                 self.reference = frame
                 self.reference_spread = rms_spread(frame.pixels[frame.visible])
                 self.verdict_time = self.clock()
+                self.newest_frame_judged = True
             return
         if frame.visible.shape != self.reference.visible.shape:
             return  # not the reference's points (malformed message): no verdict this frame
@@ -282,6 +285,7 @@ class HeldObjectWatch:
         if not (math.isfinite(scaling) and math.isfinite(shift)):
             return
         self.verdict_time = self.clock()
+        self.newest_frame_judged = True
         if full:
             self.last_scaling = scaling
         swing = swing_ratio(ratios) if full and in_lift else 1.0
@@ -629,6 +633,7 @@ class PickAndPlaceTask:
         self._result = TaskResult()
         self._controller_active = self._perception_active = self._moved = False
         self._regrasp_window: dict[str, float] = {}  # w_min, max_contact_width set this goal
+        self._held_watch: HeldObjectWatch | None = None  # the slip watch of the current grasp
         self._deadline = self.io.now() + self.config.timeouts.total
         try:
             self._run(goal)
@@ -805,11 +810,12 @@ class PickAndPlaceTask:
 
     def _slip_monitor(self, monitor: GraspMonitor) -> Monitor:
         """Slip watch for the lift and transport (law stopped and width held by default)."""
+        self._held_watch = None
         if self._controller_active and not self.config.hold_after_converged:
             return monitor.watch_slip  # the law runs on: its own scaling factor
         # Width held from here on; slip is watched on the tracked points directly.
         self._stop_controller(hold=True)
-        watch = HeldObjectWatch(self.config, self.io.now)
+        watch = self._held_watch = HeldObjectWatch(self.config, self.io.now)
         watch.update(self.io.tracked_points())
 
         def slip_monitor(_state):
@@ -1093,6 +1099,19 @@ class PickAndPlaceTask:
             # The whole weight now hangs on the pads: a slip starting here is still grasped again
             # (the baselines hold too, without a watch, so that every method moves alike).
             self._hold_for(self.config.lift_hold, slip_monitor or (lambda _state: None))
+            self._hold_until_held_object_seen(slip_monitor)
+
+    def _hold_until_held_object_seen(self, slip_monitor) -> None:
+        """The transport starts with the held object in view. Where the newest frame showed too
+        few of its points, the hold goes on until one shows them again or the watch calls them
+        lost (after timeouts.tracks_lost), in the lift, where a soft object is grasped again: a
+        croissant that slid out of the pads in the hold's last 0.15 s (benchmark seed 13017,
+        stop 34) was called lost 0.4 s into the transport, and that ended the goal."""
+        watch, period = self._held_watch, 1.0 / self.config.rate_hz
+        while watch is not None and slip_monitor is not None and not watch.newest_frame_judged:
+            self._check_interrupts()
+            slip_monitor(self.io.grasp_state())
+            self.io.sleep(period)
 
     def _transport_and_place(self, place: Pose, pick: Pose, height: float, slip_monitor) -> None:
         config, io = self.config, self.io

@@ -1239,23 +1239,17 @@ def test_slip_watch_reports_a_held_object_it_can_no_longer_see():
         watch.update(TrackedFrame(2, 1, square, visible))
 
 
-def test_points_lost_in_the_lift_are_grasped_again(tmp_path):
+@pytest.mark.parametrize("loss", ["in_the_lift", "at_the_end_of_the_hold"])
+def test_points_lost_in_the_lift_are_grasped_again(tmp_path, loss):
+    # At the end of the hold: the object slides out 0.15 s before the 2 s hold ends; the
+    # transport waits for its points and the loss is called in the lift, not 0.35 s into the
+    # transport (where it ended the goal).
     world = FakeWorld()
-    world.points_lost_above_z, world.lose_points_grasps = 0.17, 1  # the first lift only
-    task, _ = make_task(world, tmp_path)
-    result = task.run(Goal("lettuce"))
-    assert result.success and result.regrasps == 1, result.reason
-    assert "grasped again after: tracks_lost: held object's points" in result.reason_detail
-    phases = [p for p, _ in result.phases]
-    regrasp = phases.index("regrasp")
-    assert phases[regrasp - 1 : regrasp + 3] == ["lift", "regrasp", "detect", "grasp"]
-
-
-def test_points_lost_at_the_end_of_the_lift_hold_are_grasped_again(tmp_path):
-    # The object slides out 0.15 s before the 2 s hold ends: the transport waits for its points,
-    # and the loss is called in the lift (grasped again), not 0.35 s into the transport.
-    world = FakeWorld()
-    world.points_lost_in_hold_after, world.lose_points_grasps = 1.85, 1  # the first grasp only
+    world.lose_points_grasps = 1  # the first grasp only
+    if loss == "in_the_lift":
+        world.points_lost_above_z = 0.17
+    else:
+        world.points_lost_in_hold_after = 1.85
     task, _ = make_task(world, tmp_path, lift_hold=2.0)
     result = task.run(Goal("lettuce"))
     assert result.success and result.regrasps == 1, result.reason
@@ -1264,12 +1258,14 @@ def test_points_lost_at_the_end_of_the_lift_hold_are_grasped_again(tmp_path):
     regrasp = phases.index("regrasp")
     assert phases[regrasp - 1 : regrasp + 3] == ["lift", "regrasp", "detect", "grasp"]
     assert phases.count("transport") == 1
-    # Seen on the newest frame at the hold's end: no wait, the transport starts on time.
-    held = FakeWorld()
-    task, _ = make_task(held, tmp_path, lift_hold=2.0)
+
+
+def test_a_held_object_in_view_at_the_end_of_the_hold_is_carried_on_time(tmp_path):
+    world = FakeWorld()
+    task, _ = make_task(world, tmp_path, lift_hold=2.0)
     result = task.run(Goal("lettuce"))
     assert result.success and result.regrasps == 0
-    lifting = zip(held.command_times, held.command_phases, strict=True)
+    lifting = zip(world.command_times, world.command_phases, strict=True)
     lift_top = max(t for t, phase in lifting if phase == "lift")
     # (the hold starts one 50 Hz tick after the last lift command and ends on a tick)
     assert dict(result.phases)["transport"] - lift_top == pytest.approx(2.04, abs=0.005)

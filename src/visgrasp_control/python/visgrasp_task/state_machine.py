@@ -1105,7 +1105,7 @@ class PickAndPlaceTask:
         """The transport starts with the held object in view. Where the newest frame showed too
         few of its points, the hold goes on until one shows them again or the watch calls them
         lost (after timeouts.tracks_lost), in the lift, where a soft object is grasped again: a
-        croissant that slid out of the pads in the hold's last 0.15 s (benchmark seed 13017,
+        croissant that slid out of the pads in the hold's last 0.5 s (benchmark seed 13017,
         stop 34) was called lost 0.4 s into the transport, and that ended the goal."""
         watch, period = self._held_watch, 1.0 / self.config.rate_hz
         while watch is not None and slip_monitor is not None and not watch.newest_frame_judged:

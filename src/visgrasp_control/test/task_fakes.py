@@ -99,7 +99,6 @@ class FakeWorld:
         # every point lost until the next grasp (in lose_points_grasps grasps).
         self.points_lost_in_hold_after: float | None = None
         self.fell_in_hold = False
-        self.last_command_time = 0.0
         self.next_frame = 0.0
         self.tracking = False
 
@@ -126,7 +125,6 @@ class FakeWorld:
         self.commands.append(pose)
         self.command_phases.append(self.phase_log[-1] if self.phase_log else "")
         self.command_times.append(self.time)
-        self.last_command_time = self.time
         stalled = self.stall_in_phase is not None and self.phase_log[-1:] == [self.stall_in_phase]
         if self.hand_follows and not stalled:
             self.hand = pose
@@ -306,7 +304,7 @@ class FakeWorld:
         lost_here = self.points_lost_in_phase is not None and self.phase_log[-1:] == [
             self.points_lost_in_phase
         ]
-        still = self.time - self.last_command_time
+        still = self.time - (self.command_times[-1] if self.command_times else 0.0)
         if (
             self.points_lost_in_hold_after is not None
             and self.phase_log[-1:] == ["lift"]

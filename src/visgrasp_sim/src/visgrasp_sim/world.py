@@ -846,17 +846,18 @@ class World:
     def _finger_contacts(self):
         return [self._p.getContactPoints(self.robot, self.object, i) for i in self._finger_idx]
 
-    def _fingers_touch(self, contacts=None):
-        return all(len(points) > 0 for points in contacts or self._finger_contacts())
+    @staticmethod
+    def _fingers_touch(contacts):
+        return all(len(points) > 0 for points in contacts)
 
-    def _fingers_press_sides(self, contacts=None):
+    def _fingers_press_sides(self, contacts):
         """Both fingers push the object more along the closing axis than along the hand's
         vertical (contact normals weighted by their forces): squeezed between the pads, not
         pressed from above (descending pads resting on an object that fell read a squeeze by
         their gap)."""
         _, quat = self.hand_pose()
         axes = quat_to_matrix(quat)
-        for points in contacts or self._finger_contacts():
+        for points in contacts:
             force = np.zeros(3)
             for point in points:
                 force += point[9] * np.asarray(point[7], float)  # normal force x normal on object

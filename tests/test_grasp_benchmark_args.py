@@ -1,5 +1,6 @@
 """The grasp benchmark refuses bad arguments before it launches a stack."""
 
+import json
 import sys
 
 import pytest
@@ -41,3 +42,106 @@ def test_every_default_object_is_in_the_catalogue(grasp_benchmark):
     known = grasp_benchmark.catalogue_names()
     assert set(grasp_benchmark.DEFAULT_OBJECTS.split(",")) <= set(known)
     assert grasp_benchmark.SOFT <= set(known)
+
+
+def trial_row(method, name, trial, success=True, compression=0.3):
+    return {
+        "method": method,
+        "object": name,
+        "trial": trial,
+        "success": success,
+        "max_compression": compression,
+        "max_slip_m": 0.005,
+        "regrasps": 0,
+    }
+
+
+def write_run(folder, rows, commit=None):
+    folder.mkdir(parents=True)
+    data = {"trials": rows} if commit is None else {"commit": commit, "trials": rows}
+    (folder / "grasp_benchmark.json").write_text(json.dumps(data))
+    return str(folder)
+
+
+def merge(module, monkeypatch, out, folders):
+    monkeypatch.setattr(
+        sys, "argv", ["grasp_benchmark.py", "--merge", ",".join(folders), "--out", str(out)]
+    )
+    monkeypatch.setattr(module, "launch_group", lambda *a: pytest.fail("a stack was launched"))
+    return module.main()
+
+
+def test_a_run_stamps_its_trials_with_the_commit_it_ran_at(grasp_benchmark, monkeypatch, tmp_path):
+    out = tmp_path / "bench"
+    monkeypatch.setattr(grasp_benchmark, "source_commit", lambda: "abc1234-dirty")
+    monkeypatch.setattr(
+        grasp_benchmark, "launch_group", lambda group, args, part: [trial_row("visual", "can", 0)]
+    )
+    monkeypatch.setattr(
+        sys,
+        "argv",
+        [
+            "grasp_benchmark.py",
+            "--out",
+            str(out),
+            "--objects",
+            "can",
+            "--methods",
+            "visual",
+            "--n",
+            "1",
+        ],
+    )
+    assert grasp_benchmark.main() == 0
+    data = json.loads((out / "grasp_benchmark.json").read_text())
+    assert data["commit"] == "abc1234-dirty"
+    assert [r["commit"] for r in data["trials"]] == ["abc1234-dirty"]
+    assert "at abc1234-dirty" in (out / "grasp_benchmark.md").read_text()
+
+
+def test_merged_runs_make_one_table_that_names_their_commits(
+    grasp_benchmark, monkeypatch, tmp_path
+):
+    first = write_run(
+        tmp_path / "first",
+        [trial_row("visual", "mozzarella", k, compression=0.30) for k in range(2)]
+        + [trial_row("fixed_width", "mozzarella", 0, compression=0.40)],
+        commit="aaaaaaa",
+    )
+    second = write_run(
+        tmp_path / "second",
+        [trial_row("visual", "mozzarella", 2, success=False, compression=0.36)],
+    )
+    out = tmp_path / "merged"
+    assert merge(grasp_benchmark, monkeypatch, out, [first, second]) == 0
+    data = json.loads((out / "grasp_benchmark.json").read_text())
+    visual = next(s for s in data["stats"] if s["method"] == "visual")
+    assert visual["trials"] == 3
+    assert visual["success_rate"] == pytest.approx(2 / 3)
+    assert visual["peak_compression"] == pytest.approx(0.36)
+    assert data["commits"] == ["aaaaaaa", "unknown"]  # the second run predates the stamp
+    markdown = (out / "grasp_benchmark.md").read_text()
+    assert "2 commits: aaaaaaa, unknown" in markdown
+    assert "| mozzarella | visual | 3 | 67% | 0.360 |" in markdown
+    assert "0.90x" in markdown  # peak 0.36 vs the fixed-width close's 0.40
+
+
+def test_a_merge_refuses_a_trial_two_runs_both_hold(grasp_benchmark, monkeypatch, tmp_path, capsys):
+    first = write_run(tmp_path / "first", [trial_row("visual", "can", 3)])
+    second = write_run(tmp_path / "second", [trial_row("visual", "can", 3)])
+    out = tmp_path / "merged"
+    assert merge(grasp_benchmark, monkeypatch, out, [first, second]) == 2
+    assert "visual can trial 3 is in both" in capsys.readouterr().err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("content", ["", "[1, 2]", '{"trials": [{"method": "visual"}]}', None])
+def test_a_merge_refuses_a_folder_without_a_benchmark_result(
+    grasp_benchmark, monkeypatch, tmp_path, capsys, content
+):
+    folder = tmp_path / "run"
+    folder.mkdir()
+    if content is not None:
+        (folder / "grasp_benchmark.json").write_text(content)
+    assert merge(grasp_benchmark, monkeypatch, tmp_path / "merged", [str(folder)]) == 2
+    assert "not a grasp benchmark result" in capsys.readouterr().err

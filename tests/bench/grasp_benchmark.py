@@ -15,6 +15,8 @@ usage (after sourcing the devel space, with the venv python):
                      [--methods visual,fixed_width,...] [--out results/bench]
                      [--center [fingers|both|off]] [--bag]
 Trial k uses seed 1000 k + 17: `--first-trial 2 --n 1` reruns the third trial alone.
+`grasp_benchmark.py --merge OUT1,OUT2 --out OUT` runs nothing: it makes one table from earlier
+runs (refusing a trial that two of them hold) and names the commits the trials ran at.
 Writes OUT/grasp_benchmark.json and OUT/grasp_benchmark.md and prints the table; with --bag also
 OUT/GROUP.bag per stack group (`rosrun visgrasp_control plot_run OUT/nominal.bag` plots each goal).
 Success = the goal succeeded and the object was lifted and placed within tolerance.
@@ -69,6 +71,10 @@ METHODS = {
 DEFAULT_METHODS = [m for m in METHODS if not m.endswith("filtered")]
 DEFAULT_OBJECTS = "bottle,can,lettuce,mozzarella,croissant,paper_towel_roll"
 JITTER = {"pose_jitter": 0.5, "size_jitter": 0.05, "friction_jitter": 0.1, "stiffness_jitter": 0.2}
+DEFINITIONS = (
+    "Success = goal succeeded, lifted and placed within 3 cm. Compression = peak squeeze as a "
+    "fraction of the rest extent."
+)
 SOFT = {"lettuce", "mozzarella", "croissant", "paper_towel_roll"}
 
 
@@ -304,6 +310,87 @@ def table(rows: list[dict], methods: list[str], objects: list[str]) -> tuple[str
     return "\n".join(lines) + "\n", stats
 
 
+def source_commit() -> str:
+    """The checkout's commit (with -dirty for local changes), so that a table says what it ran."""
+    try:
+        done = subprocess.run(
+            ["git", "-C", ROOT, "describe", "--always", "--dirty", "--abbrev=7"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return done.stdout.strip() or "unknown"
+
+
+def merge_runs(folders: list[str]) -> tuple[list[dict], list[str]]:
+    """Trials of earlier runs (each FOLDER/grasp_benchmark.json) for one table.
+
+    Raises ValueError on a missing or malformed file, or a trial that two runs both hold."""
+    rows, seen, sources = [], {}, []
+    for folder in folders:
+        path = os.path.join(folder, "grasp_benchmark.json")
+        try:
+            with open(path) as stream:
+                data = json.load(stream)
+            trials, commit = data["trials"], data.get("commit", "unknown")
+            keys = [(r["method"], r["object"], int(r["trial"])) for r in trials]
+        except (OSError, ValueError, KeyError, TypeError) as error:
+            raise ValueError(f"{path}: not a grasp benchmark result ({error})") from None
+        for key, row in zip(keys, trials, strict=True):
+            if key in seen:
+                raise ValueError(
+                    f"{key[0]} {key[1]} trial {key[2]} is in both {seen[key]} and {folder}"
+                )
+            seen[key] = folder
+            rows.append(dict(row, commit=row.get("commit", commit)))
+        sources.append(f"{folder} ({commit}, {len(trials)} trials)")
+    return rows, sources
+
+
+def write_result(out: str, header: str, markdown: str, payload: dict) -> None:
+    atomic_write_json(os.path.join(out, "grasp_benchmark.json"), payload)
+    with open(os.path.join(out, ".tmp_grasp_benchmark.md"), "w") as stream:
+        stream.write(header + markdown)
+    os.replace(
+        os.path.join(out, ".tmp_grasp_benchmark.md"), os.path.join(out, "grasp_benchmark.md")
+    )
+    print(header + markdown)
+    print(f"bench: wrote {out}/grasp_benchmark.md and .json")
+
+
+def main_merge(args) -> int:
+    try:
+        rows, sources = merge_runs([os.path.abspath(f) for f in args.merge.split(",")])
+    except ValueError as error:
+        print(f"bench: merge refused: {error}", file=sys.stderr)
+        return 2
+    methods = list(dict.fromkeys(r["method"] for r in rows))
+    objects = list(dict.fromkeys(r["object"] for r in rows))
+    markdown, stats = table(rows, methods, objects)
+    commits = sorted({r["commit"] for r in rows})
+    header = (
+        f"# Grasp benchmark (merged)\n\n{len(rows)} trials from: {'; '.join(sources)}.\n"
+        f"{DEFINITIONS}\n"
+        + (
+            f"**The trials ran at {len(commits)} commits: {', '.join(commits)}.**\n"
+            if len(commits) > 1
+            else ""
+        )
+        + "\n"
+    )
+    os.makedirs(args.out, exist_ok=True)
+    write_result(
+        args.out,
+        header,
+        markdown,
+        {"merged_from": sources, "commits": commits, "stats": stats, "trials": rows},
+    )
+    return 0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=20)
@@ -327,6 +414,12 @@ def main() -> int:
     parser.add_argument(
         "--bag", action="store_true", help="record each stack group into OUT/GROUP.bag (plot_run)"
     )
+    parser.add_argument(
+        "--merge",
+        default="",
+        metavar="DIR,DIR",
+        help="no trials: one table from earlier runs' OUT folders (e.g. trials 0-9 and 10-19)",
+    )
     parser.add_argument("--group", default="", help=argparse.SUPPRESS)
     parser.add_argument("--part", default="", help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -340,6 +433,8 @@ def main() -> int:
     if unknown:  # else every trial's reset fails and the table reads 0 % success
         parser.error(f"unknown objects {unknown}; the catalogue has {known}")
     args.out = os.path.abspath(args.out)
+    if args.merge:
+        return main_merge(args)
     os.makedirs(args.out, exist_ok=True)
     if args.group:
         return run_group(args)
@@ -352,6 +447,7 @@ def main() -> int:
             os.unlink(part)
         rows = launch_group("nominal", args, part)
         return 0 if fit_prior(rows, os.path.abspath(args.fit_prior)) else 1
+    commit = source_commit()
     rows = []
     for group in dict.fromkeys(METHODS[m][0] for m in methods):
         part = os.path.join(args.out, f"part_{group}.json")
@@ -361,22 +457,16 @@ def main() -> int:
     markdown, stats = table(rows, methods, objects)
     header = (
         f"# Grasp benchmark\n\nN = {args.n} randomised trials per object and method "
-        f"(jitter {JITTER}); {len(rows)} trials in {time.time() - start:.0f} s wall.\n"
-        "Success = goal succeeded, lifted and placed within 3 cm. Compression = peak "
-        "squeeze as a fraction of the rest extent.\n\n"
+        f"(jitter {JITTER}); {len(rows)} trials in {time.time() - start:.0f} s wall at {commit}.\n"
+        f"{DEFINITIONS}\n\n"
     )
-    atomic_write_json(
-        os.path.join(args.out, "grasp_benchmark.json"),
-        {"n": args.n, "jitter": JITTER, "stats": stats, "trials": rows},
+    rows = [dict(r, commit=commit) for r in rows]
+    write_result(
+        args.out,
+        header,
+        markdown,
+        {"n": args.n, "jitter": JITTER, "commit": commit, "stats": stats, "trials": rows},
     )
-    with open(os.path.join(args.out, ".tmp_grasp_benchmark.md"), "w") as stream:
-        stream.write(header + markdown)
-    os.replace(
-        os.path.join(args.out, ".tmp_grasp_benchmark.md"),
-        os.path.join(args.out, "grasp_benchmark.md"),
-    )
-    print(header + markdown)
-    print(f"bench: wrote {args.out}/grasp_benchmark.md and .json")
     return 0
 
 

@@ -2,9 +2,16 @@
 
 from __future__ import annotations
 
+import numpy as np
 import rosbag
 
-from visgrasp_task.metrics import ObjectSample, StateSample, TrialRecord, WidthCommand
+from visgrasp_task.metrics import (
+    ObjectSample,
+    PointsSample,
+    StateSample,
+    TrialRecord,
+    WidthCommand,
+)
 
 TOPICS = {
     "goal": "/pick_and_place/goal",
@@ -14,6 +21,8 @@ TOPICS = {
     "object": "/sim/object_state",
     "move": "/franka_gripper/move/goal",
     "grasp": "/franka_gripper/grasp/goal",
+    "points": "/perception/tracked_points",
+    "hand": "/equilibrium_pose",
 }
 
 
@@ -26,7 +35,16 @@ def state_sample(t: float, msg) -> StateSample:
         msg.reference_dissimilarity,
         msg.commanded_width,
         msg.measured_width,
+        bool(msg.squeeze_limited),
     )
+
+
+def points_sample(t: float, msg) -> PointsSample:
+    pixels = np.array([[p.x, p.y] for p in msg.points], dtype=float).reshape(-1, 2)
+    visible = np.array(msg.visible, dtype=bool)
+    if visible.shape != (len(pixels),):  # malformed: no point counts as seen
+        visible = np.zeros(len(pixels), dtype=bool)
+    return PointsSample(t, pixels, visible, msg.epoch)
 
 
 def object_sample(t: float, msg) -> ObjectSample:
@@ -76,4 +94,8 @@ def read_bag(path: str) -> list[tuple[TrialRecord, dict]]:
                 record.commands.append(WidthCommand(t, "move", msg.goal.width))
             elif topic == TOPICS["grasp"]:
                 record.commands.append(WidthCommand(t, "grasp", msg.goal.width))
+            elif topic == TOPICS["points"]:
+                record.points.append(points_sample(t, msg))
+            elif topic == TOPICS["hand"]:
+                record.hand_heights.append((t, msg.pose.position.z))
     return episodes

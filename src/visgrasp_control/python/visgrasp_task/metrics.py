@@ -47,6 +47,15 @@ class StateSample:
     reference_dissimilarity: float
     commanded_width: float
     measured_width: float
+    squeeze_limited: bool = False  # the law was at its squeeze bound
+
+
+@dataclass
+class PointsSample:
+    t: float
+    pixels: np.ndarray  # (N, 2) image points
+    visible: np.ndarray  # (N,) bool
+    epoch: int  # a new G0 starts a new epoch
 
 
 @dataclass
@@ -58,6 +67,8 @@ class TrialRecord:
     states: list[StateSample] = field(default_factory=list)
     commands: list[WidthCommand] = field(default_factory=list)
     phases: list[tuple[str, float]] = field(default_factory=list)
+    points: list[PointsSample] = field(default_factory=list)  # read from a bag only
+    hand_heights: list[tuple[float, float]] = field(default_factory=list)  # (t, commanded z)
 
     def phase_time(self, name: str) -> float | None:
         times = [t for phase, t in self.phases if phase == name]

@@ -2,6 +2,7 @@
 
 import json
 import sys
+from types import SimpleNamespace
 
 import pytest
 
@@ -145,3 +146,21 @@ def test_a_merge_refuses_a_folder_without_a_benchmark_result(
         (folder / "grasp_benchmark.json").write_text(content)
     assert merge(grasp_benchmark, monkeypatch, tmp_path / "merged", [str(folder)]) == 2
     assert "not a grasp benchmark result" in capsys.readouterr().err
+
+
+def test_the_trial_plan_stops_at_shutdown_instead_of_failing_the_trials_left(
+    grasp_benchmark, capsys
+):
+    args = SimpleNamespace(objects="lettuce,paper_towel_roll", first_trial=3, n=2)
+    assert list(grasp_benchmark.trial_plan(args, lambda: False)) == [
+        ("lettuce", 3),
+        ("lettuce", 4),
+        ("paper_towel_roll", 3),
+        ("paper_towel_roll", 4),
+    ]
+    calls = iter([False, False, True])
+    assert list(grasp_benchmark.trial_plan(args, lambda: next(calls))) == [
+        ("lettuce", 3),
+        ("lettuce", 4),
+    ]
+    assert "the trials left are not run" in capsys.readouterr().err

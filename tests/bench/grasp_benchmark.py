@@ -100,6 +100,17 @@ def wait_for_sim_time(timeout: float) -> None:
         time.sleep(0.5)
 
 
+def trial_plan(args, is_shutdown):
+    """(object, trial) pairs to run, in order; stops once ROS shuts down (SIGINT) rather than
+    recording every trial left as a failed reset."""
+    for name in args.objects.split(","):
+        for trial in range(args.first_trial, args.first_trial + args.n):
+            if is_shutdown():
+                print("bench: ROS shut down; the trials left are not run", file=sys.stderr)
+                return
+            yield name, trial
+
+
 def run_group(args) -> int:
     """Child: runs the trials of one stack group against an already-running stack."""
     import rospy
@@ -122,50 +133,56 @@ def run_group(args) -> int:
             rospy.set_param("/pick_and_place_server/center_axes", args.center)
     for method in methods:
         rospy.set_param("/pick_and_place_server/grasp_method", METHODS[method][1])
-        for name in args.objects.split(","):
-            for trial in range(args.first_trial, args.first_trial + args.n):
-                seed = 1000 * trial + 17
-                ok, message = runner.reset(name, seed, **JITTER)
-                if not ok:
-                    print(f"bench: reset {name} seed {seed} failed: {message}", file=sys.stderr)
-                    rows.append(
-                        {
-                            "method": method,
-                            "object": name,
-                            "trial": trial,
-                            "success": False,
-                            "reason": f"reset failed: {message}",
-                        }
-                    )
-                    continue
-                rospy.sleep(0.3)
-                outcome = runner.run(name, timeout=args.timeout, pick_yaw=SIM_PICK_YAW.get(name))
-                s = outcome.summary
-                row = {
-                    "method": method,
-                    "object": name,
-                    "trial": trial,
-                    "seed": seed,
-                    "success": bool(
-                        outcome.success and s["lifted"] and s["placed"] and not s["damaged"]
-                    ),
-                    "goal_success": outcome.success,
-                    "reason": outcome.reason,
-                    "lifted": s["lifted"],
-                    "placed": s["placed"],
-                    "max_compression": s["max_compression"],
-                    "damaged": s["damaged"],
-                    "max_slip_m": s["max_slip_m"],
-                    "final_width_m": s["final_width_m"],
-                    "regrasps": s["regrasps"],
-                    "frames": s["frames"],
-                    "width_problems": len(outcome.width_problems),
-                    "wall_s": round(outcome.wall_time, 1),
-                    "sim_s": round(outcome.sim_time, 1),
-                }
-                rows.append(row)
-                print(f"bench: {json.dumps(row)}", flush=True)
-                atomic_write_json(args.part, rows)
+        for name, trial in trial_plan(args, rospy.is_shutdown):
+            seed = 1000 * trial + 17
+            ok, message = runner.reset(name, seed, **JITTER)
+            if rospy.is_shutdown():
+                break  # the reset or the trial was cut short: not a result
+            if not ok:
+                print(f"bench: reset {name} seed {seed} failed: {message}", file=sys.stderr)
+                rows.append(
+                    {
+                        "method": method,
+                        "object": name,
+                        "trial": trial,
+                        "success": False,
+                        "reason": f"reset failed: {message}",
+                    }
+                )
+                continue
+            rospy.sleep(0.3)
+            outcome = runner.run(name, timeout=args.timeout, pick_yaw=SIM_PICK_YAW.get(name))
+            if rospy.is_shutdown():
+                print(
+                    f"bench: ROS shut down in {name} trial {trial}: not recorded", file=sys.stderr
+                )
+                break
+            s = outcome.summary
+            row = {
+                "method": method,
+                "object": name,
+                "trial": trial,
+                "seed": seed,
+                "success": bool(
+                    outcome.success and s["lifted"] and s["placed"] and not s["damaged"]
+                ),
+                "goal_success": outcome.success,
+                "reason": outcome.reason,
+                "lifted": s["lifted"],
+                "placed": s["placed"],
+                "max_compression": s["max_compression"],
+                "damaged": s["damaged"],
+                "max_slip_m": s["max_slip_m"],
+                "final_width_m": s["final_width_m"],
+                "regrasps": s["regrasps"],
+                "frames": s["frames"],
+                "width_problems": len(outcome.width_problems),
+                "wall_s": round(outcome.wall_time, 1),
+                "sim_s": round(outcome.sim_time, 1),
+            }
+            rows.append(row)
+            print(f"bench: {json.dumps(row)}", flush=True)
+            atomic_write_json(args.part, rows)
     atomic_write_json(args.part, rows)
     return 0
 
@@ -177,27 +194,28 @@ def run_calibrations(args, runner) -> int:
 
     rows = []
     rospy.set_param("/pick_and_place_server/grasp_method", "visual")
-    for name in args.objects.split(","):
-        for trial in range(args.first_trial, args.first_trial + args.n):
-            ok, message = runner.reset(name, 1000 * trial + 17)
-            if not ok:
-                print(f"bench: reset {name} failed: {message}", file=sys.stderr)
-                continue
-            rospy.sleep(0.3)
-            outcome = runner.run(
-                name, calibrate=True, timeout=args.timeout, pick_yaw=SIM_PICK_YAW.get(name)
-            )
-            row = {
-                "object": name,
-                "trial": trial,
-                "success": outcome.success,
-                "reason": outcome.reason,
-                "d_min": outcome.d_min,
-                "youngs_modulus_gpa": outcome.summary.get("youngs_modulus_gpa"),
-            }
-            print(f"bench: calibration {json.dumps(row)}", flush=True)
-            rows.append(row)
-            atomic_write_json(args.part, rows)
+    for name, trial in trial_plan(args, rospy.is_shutdown):
+        ok, message = runner.reset(name, 1000 * trial + 17)
+        if not ok:
+            print(f"bench: reset {name} failed: {message}", file=sys.stderr)
+            continue
+        rospy.sleep(0.3)
+        outcome = runner.run(
+            name, calibrate=True, timeout=args.timeout, pick_yaw=SIM_PICK_YAW.get(name)
+        )
+        if rospy.is_shutdown():
+            break  # cut short: not a calibration
+        row = {
+            "object": name,
+            "trial": trial,
+            "success": outcome.success,
+            "reason": outcome.reason,
+            "d_min": outcome.d_min,
+            "youngs_modulus_gpa": outcome.summary.get("youngs_modulus_gpa"),
+        }
+        print(f"bench: calibration {json.dumps(row)}", flush=True)
+        rows.append(row)
+        atomic_write_json(args.part, rows)
     atomic_write_json(args.part, rows)
     return 0
 

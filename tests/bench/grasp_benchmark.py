@@ -369,12 +369,10 @@ def merge_runs(folders: list[str]) -> tuple[list[dict], list[str]]:
 
 
 def write_result(out: str, header: str, markdown: str, payload: dict) -> None:
+    from visgrasp_sim.fileio import atomic_write
+
     atomic_write_json(os.path.join(out, "grasp_benchmark.json"), payload)
-    with open(os.path.join(out, ".tmp_grasp_benchmark.md"), "w") as stream:
-        stream.write(header + markdown)
-    os.replace(
-        os.path.join(out, ".tmp_grasp_benchmark.md"), os.path.join(out, "grasp_benchmark.md")
-    )
+    atomic_write(os.path.join(out, "grasp_benchmark.md"), header + markdown)
     print(header + markdown)
     print(f"bench: wrote {out}/grasp_benchmark.md and .json")
 

@@ -127,6 +127,20 @@ def test_merged_runs_make_one_table_that_names_their_commits(
     assert "0.90x" in markdown  # peak 0.36 vs the fixed-width close's 0.40
 
 
+def test_the_table_gives_the_sims_own_peak_squeeze_where_the_trials_have_it(
+    grasp_benchmark, monkeypatch, tmp_path
+):
+    rows = [trial_row("fixed_width", "lettuce", k, compression=0.3997) for k in range(3)]
+    rows[0]["sim_peak_squeeze"], rows[1]["sim_peak_squeeze"] = 0.4012, 0.35
+    old = [trial_row("fixed_width", "mozzarella", 0, compression=0.31)]  # before the field
+    out = tmp_path / "merged"
+    folders = [write_run(tmp_path / "new", rows), write_run(tmp_path / "old", old)]
+    assert merge(grasp_benchmark, monkeypatch, out, folders) == 0
+    markdown = (out / "grasp_benchmark.md").read_text()
+    assert "| lettuce | fixed_width | 3 | 100% | 0.400 | 0.400 | 0.401 |" in markdown
+    assert "| mozzarella | fixed_width | 1 | 100% | 0.310 | 0.310 | n/a |" in markdown
+
+
 def test_a_merge_refuses_a_trial_two_runs_both_hold(grasp_benchmark, monkeypatch, tmp_path, capsys):
     first = write_run(tmp_path / "first", [trial_row("visual", "can", 3)])
     second = write_run(tmp_path / "second", [trial_row("visual", "can", 3)])

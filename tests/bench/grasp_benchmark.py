@@ -72,8 +72,10 @@ DEFAULT_METHODS = [m for m in METHODS if not m.endswith("filtered")]
 DEFAULT_OBJECTS = "bottle,can,lettuce,mozzarella,croissant,paper_towel_roll"
 JITTER = {"pose_jitter": 0.5, "size_jitter": 0.05, "friction_jitter": 0.1, "stiffness_jitter": 0.2}
 DEFINITIONS = (
-    "Success = goal succeeded, lifted and placed within 3 cm. Compression = peak squeeze as a "
-    "fraction of the rest extent."
+    "Success = goal succeeded, lifted and placed within 3 cm and not damaged. Compression = peak "
+    "squeeze as a fraction of the rest extent, in the 30 Hz ground-truth samples; sim peak "
+    "squeeze = the simulator's own every-step peak, which sets its damage flag (n/a: a run "
+    "from before it was recorded)."
 )
 SOFT = {"lettuce", "mozzarella", "croissant", "paper_towel_roll"}
 
@@ -171,6 +173,7 @@ def run_group(args) -> int:
                 "lifted": s["lifted"],
                 "placed": s["placed"],
                 "max_compression": s["max_compression"],
+                "sim_peak_squeeze": s["sim_peak_squeeze"],
                 "damaged": s["damaged"],
                 "max_slip_m": s["max_slip_m"],
                 "final_width_m": s["final_width_m"],
@@ -294,6 +297,9 @@ def table(rows: list[dict], methods: list[str], objects: list[str]) -> tuple[str
                 continue
             comp = [r["max_compression"] for r in trials if r.get("max_compression") is not None]
             slip = [r["max_slip_m"] for r in trials if r.get("max_slip_m") is not None]
+            sim_peak = [
+                r["sim_peak_squeeze"] for r in trials if r.get("sim_peak_squeeze") is not None
+            ]
             stats.append(
                 {
                     "method": method,
@@ -302,14 +308,16 @@ def table(rows: list[dict], methods: list[str], objects: list[str]) -> tuple[str
                     "success_rate": sum(r["success"] for r in trials) / len(trials),
                     "peak_compression": max(comp) if comp else None,
                     "mean_compression": sum(comp) / len(comp) if comp else None,
+                    # runs before this field have none: "n/a"
+                    "sim_peak_squeeze": max(sim_peak) if sim_peak else None,
                     "max_slip_m": max(slip) if slip else None,
                     "regrasps": sum(r.get("regrasps", 0) for r in trials),
                 }
             )
     lines = [
         "| object | method | trials | success | peak compression | mean compression | "
-        "max slip [mm] | re-grasps | compression vs fixed_width |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "sim peak squeeze | max slip [mm] | re-grasps | compression vs fixed_width |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s in stats:
         base = next(
@@ -322,6 +330,7 @@ def table(rows: list[dict], methods: list[str], objects: list[str]) -> tuple[str
         lines.append(
             f"| {s['object']} | {s['method']} | {s['trials']} | {s['success_rate'] * 100:.0f}% | "
             f"{fmt(s['peak_compression'], '{:.3f}')} | {fmt(s['mean_compression'], '{:.3f}')} | "
+            f"{fmt(s['sim_peak_squeeze'], '{:.3f}')} | "
             f"{fmt(s['max_slip_m'] and s['max_slip_m'] * 1000, '{:.1f}')} | {s['regrasps']} | "
             f"{ratio} |"
         )

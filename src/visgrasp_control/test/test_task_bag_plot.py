@@ -105,7 +105,12 @@ def write_regrasp_bag(path):
             bag.write("/equilibrium_pose", hand, rospy.Time.from_sec(t))
             sim = msgs.SimObjectState()
             sim.pose.position.z = 0.03 + (0.0 if first else 0.019 * max(progress, 0.0))
-            sim.slip = 0.02 * progress if first else 0.001
+            # The sim counts slip from the contact's start and holds it while nothing touches.
+            sim.in_contact = 2.5 <= t < 6.0 or t >= 8.5
+            if t < 8.5:  # 20 mm in the first grasp, held after the fingers opened
+                sim.slip = 0.02 * min(1.0, (t - 2.0) / 4.0)
+            else:
+                sim.slip = 0.001 * (progress > 0.5)
             bag.write("/sim/object_state", sim, rospy.Time.from_sec(t))
 
 
@@ -128,6 +133,7 @@ def test_grasp_phase_report_tells_a_left_behind_grasp_from_a_held_one(tmp_path, 
     assert first.slip_change == pytest.approx(0.0195, abs=1e-3)
     assert second.scaling_ratio == pytest.approx(1.0) and second.receding == pytest.approx(1.0)
     assert second.rise_share == pytest.approx(0.95, abs=0.01)
+    assert second.slip_change == pytest.approx(0.001)  # not the first grasp's 20 mm held over
 
     script = os.path.join(os.path.dirname(__file__), "..", "scripts", "grasp_phase_report")
     loader = importlib.machinery.SourceFileLoader("grasp_phase_report", script)

@@ -62,6 +62,17 @@ def test_crush_flag_reaches_the_summary():
     assert summary_entry(record, "deformable", 0.047, (0.6, 0.0), 0.02)["damaged"] is True
 
 
+def test_the_sims_own_peak_squeeze_reaches_the_summary_beside_the_sampled_one():
+    record = make_record()
+    assert summary_entry(record, "deformable", 0.047, (0.6, 0.0), 0.02)["sim_peak_squeeze"] is None
+    for i, s in enumerate(record.object_samples):
+        s.peak_squeeze = 0.0 if i < 60 else 0.4003  # crossed between two samples
+    record.object_samples[100].peak_squeeze = float("nan")  # a malformed message
+    entry = summary_entry(record, "deformable", 0.047, (0.6, 0.0), 0.02)
+    assert entry["sim_peak_squeeze"] == 0.4003
+    assert math.isclose(entry["max_compression"], 0.1, abs_tol=1e-6)
+
+
 def test_audit_widths():
     commands = [
         WidthCommand(0, "move", 0.08),

@@ -58,6 +58,7 @@ def object_sample(t: float, msg) -> ObjectSample:
         msg.slip,
         msg.in_contact,
         msg.damaged,
+        msg.peak_squeeze,
     )
 
 

@@ -38,7 +38,7 @@ class GraspPhaseSignals:
     reference_dissimilarity: float
     hand_rise: float  # [m] commanded hand height, end - start
     object_rise: float  # [m] ground-truth object height, end - start
-    slip_change: float  # [m] ground-truth slip relative to the hand, end - start
+    slip_change: float  # [m] ground-truth slip relative to the hand gained in the phase
 
     @property
     def rise_share(self) -> float:
@@ -61,6 +61,15 @@ def _change(times: list[float], values: list[float], start: float, end: float) -
     return last - first
 
 
+def _slip_gained(times: list[float], samples: list, start: float, end: float) -> float:
+    """The simulator measures slip from the start of the fingers' contact and keeps its last
+    value while they touch nothing: a grasp that began with the fingers open counts from 0."""
+    first, last = _value_at(times, samples, start), _value_at(times, samples, end)
+    if first is None or last is None:
+        return float("nan")
+    return last.slip - (first.slip if first.in_contact else 0.0)
+
+
 def grasp_phase_signals(
     record: TrialRecord, min_points: int = 3, axis_min_share: float = 0.25
 ) -> list[GraspPhaseSignals]:
@@ -70,7 +79,6 @@ def grasp_phase_signals(
     hand_z = [z for _, z in record.hand_heights]
     object_t = [s.t for s in record.object_samples]
     object_z = [s.position[2] for s in record.object_samples]
-    slips = [s.slip for s in record.object_samples]
     signals = []
     for index, (phase, start) in enumerate(record.phases):
         if phase != "grasp":
@@ -116,7 +124,7 @@ def grasp_phase_signals(
                 reference_dissimilarity=last_state.reference_dissimilarity,
                 hand_rise=_change(hand_t, hand_z, start, until),
                 object_rise=_change(object_t, object_z, start, until),
-                slip_change=_change(object_t, slips, start, until),
+                slip_change=_slip_gained(object_t, record.object_samples, start, until),
             )
         )
     return signals

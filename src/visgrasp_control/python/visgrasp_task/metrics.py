@@ -29,6 +29,7 @@ class ObjectSample:
     slip: float
     in_contact: bool
     damaged: bool = False  # the simulator's crush flag (squeeze past the object's limit)
+    peak_squeeze: float = math.nan  # the simulator's largest squeeze since reset, every step
 
 
 @dataclass
@@ -102,6 +103,14 @@ def was_damaged(record: TrialRecord) -> bool:
     return any(s.damaged for s in record.object_samples)
 
 
+def sim_peak_squeeze(record: TrialRecord) -> float:
+    """The simulator's own peak squeeze, the one its damage flag is set by (NaN when no sample
+    had it). max_compression only sees the 30 Hz samples and can read just under a limit that a
+    physics step between two of them crossed."""
+    values = [s.peak_squeeze for s in record.object_samples if math.isfinite(s.peak_squeeze)]
+    return float(max(values)) if values else math.nan
+
+
 def max_slip(record: TrialRecord, start: float | None = None) -> float:
     values = [
         s.slip
@@ -155,4 +164,6 @@ def summary_entry(
     entry["place_error_m"] = round(place_error, 4) if math.isfinite(place_error) else None
     entry["max_slip_m"] = round(max_slip(record, record.phase_time("lift")), 4)
     entry["damaged"] = was_damaged(record)
+    peak = sim_peak_squeeze(record)
+    entry["sim_peak_squeeze"] = round(peak, 5) if math.isfinite(peak) else None
     return entry

@@ -93,6 +93,8 @@ timeouts: {service: 5.0, stiffness: 30.0, gripper: 8.0, perception_start: 30.0, 
 gripper: {open_width: 0.08, open_speed: 0.1, min_width: 0.0, max_width: 0.08}
 slip: {drop: 0.12, frames: 4,              # s_f fall = slip; a held soft ball sags ~7 %, a 1.5 cm slip ~13 %
        behind_d_ratio: 1.5,                # slow lift: s_f < 1 - drop and D > 1.5 D_ref = left behind
+       behind_limited_drop: 0.18,          # slow lift at the squeeze floor: s_f < 0.82 = left behind
+                                           # (held balls slid into the pads read 0.84-0.88)
        axis_min_share: 0.25,               # held: per image axis, the least shrunk counts
        max_shift: 0.5,                     # lift and its hold: centroid moved > 0.5 x RMS spread
        shift_min_points: 2,                # held, fewer than min_points left: the shift alone on >= 2

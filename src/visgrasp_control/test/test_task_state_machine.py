@@ -742,6 +742,27 @@ def test_object_left_behind_in_the_slow_lift_is_grasped_again(tmp_path):
     assert result.success and result.regrasps == 0, result.reason
 
 
+def test_at_the_squeeze_floor_only_a_deeper_fall_is_left_behind(tmp_path):
+    """Balls rising with the hand but slid a few mm into the pads read s_f 0.84-0.88 of the lift's
+    start at the squeeze floor (stop 34-35 bags: 13 of 14 such regrasp calls): 0.85 is no verdict
+    there, but is one where D is far above D_ref; 0.80 is one at the floor too."""
+    timeouts = {"total": 120.0, "converge": 20.0}
+    regrasp = {"attempts": 0, "after_slow_lift_top": False}
+    world = left_behind_world(80.0)
+    world.squeeze_limited, world.behind_scaling = True, 0.85
+    task, _ = make_task(world, tmp_path, timeouts=timeouts, regrasp=regrasp)
+    result = task.run(Goal("lettuce"))
+    assert result.success and result.regrasps == 0, result.reason
+    world = left_behind_world(200.0)
+    world.behind_scaling = 0.85
+    task, _ = make_task(world, tmp_path, timeouts=timeouts, regrasp=regrasp)
+    result = task.run(Goal("lettuce"))
+    assert result.reason.startswith("slip_detected: the object stayed behind in the slow lift")
+    assert "at the squeeze limit" not in result.reason
+    with pytest.raises(ConfigError, match="behind_limited_drop"):
+        config_from_dict({"slip": {"drop": 0.2}})  # the floor's fall shallower than the rule's
+
+
 def test_the_squeeze_before_the_slow_lift_is_no_receding(tmp_path):
     """A squeezed mozzarella's points close up across the fingers before the lift (s_f 0.86
     here, below the slip rule's 0.88) and the law sits at its squeeze floor: held, not left

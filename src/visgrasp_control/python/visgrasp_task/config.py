@@ -52,6 +52,9 @@ class SlipDetection:
     frames: int = 4  # consecutive frames beyond the drop
     # In the slow lift, s_f below 1 - drop with D above this x D_ref: the object stays behind.
     behind_d_ratio: float = 1.5
+    # In the slow lift with the law at its squeeze floor, s_f below 1 - this: the object stays
+    # behind (balls held but slid a few mm into the pads read 0.84-0.88 before they settled).
+    behind_limited_drop: float = 0.18
     # Held object (law stopped): scaling per image axis, the least shrunk one counts; an axis
     # whose reference extent is below this share of the other's is left out.
     axis_min_share: float = 0.25
@@ -294,6 +297,11 @@ class TaskConfig:
             raise ConfigError("slip.drop must be in (0, 1)")
         if not (math.isfinite(self.slip.behind_d_ratio) and self.slip.behind_d_ratio >= 1):
             raise ConfigError("slip.behind_d_ratio must be >= 1")
+        if not (self.slip.drop <= self.slip.behind_limited_drop < 1):
+            raise ConfigError(
+                f"slip.behind_limited_drop must be in [slip.drop, 1), got "
+                f"{self.slip.behind_limited_drop}"
+            )
         reclose = self.reclose
         if not (math.isfinite(reclose.d_ratio) and (reclose.d_ratio == 0 or reclose.d_ratio >= 1)):
             raise ConfigError(f"reclose.d_ratio must be 0 (off) or >= 1, got {reclose.d_ratio}")

@@ -473,15 +473,18 @@ class GraspMonitor:
         # it does when the law may squeeze no more (its max_squeeze floor) and s_f still falls.
         # The fall counts from the lift's start: a squeezed ball's points had already closed up
         # across the fingers by 3-4 % before it, and held balls read as left behind. Never from
-        # above 1 (noise, the filter's lag): the rule is then no stricter than from G0.
+        # above 1 (noise, the filter's lag): the rule is then no stricter than from G0. At the
+        # squeeze floor the fall must be deeper (behind_limited_drop): balls rising with the hand
+        # but slid a few mm into the pads read s_f 0.84-0.88 of the lift's start; one left
+        # behind keeps receding as the hand rises.
         sf, d, d_ref = state.scaling_factor, state.dissimilarity, state.reference_dissimilarity
         if self.lift_start_scaling is None and math.isfinite(sf) and sf > 0:
             self.lift_start_scaling = min(1.0, sf)
         receded = sf / self.lift_start_scaling if self.lift_start_scaling else math.nan
-        too_low = (
-            self.lifting
-            and receded < 1.0 - self.config.slip.drop
-            and (d > self.config.slip.behind_d_ratio * d_ref or state.squeeze_limited)
+        slip = self.config.slip
+        too_low = self.lifting and (
+            (receded < 1.0 - slip.drop and d > slip.behind_d_ratio * d_ref)
+            or (receded < 1.0 - slip.behind_limited_drop and state.squeeze_limited)
         )
         limit = ", at the squeeze limit" if state.squeeze_limited else ""
         detail = (

@@ -288,6 +288,11 @@ def launch_group(group: str, args, part: str) -> list[dict]:
         return json.load(stream)
 
 
+def recorded(trials: list[dict], key: str) -> list:
+    """The trials' values of key, leaving out those without one (failed resets, older runs)."""
+    return [r[key] for r in trials if r.get(key) is not None]
+
+
 def table(rows: list[dict], methods: list[str], objects: list[str]) -> tuple[str, list[dict]]:
     stats = []
     for method in methods:
@@ -295,11 +300,9 @@ def table(rows: list[dict], methods: list[str], objects: list[str]) -> tuple[str
             trials = [r for r in rows if r["method"] == method and r["object"] == name]
             if not trials:
                 continue
-            comp = [r["max_compression"] for r in trials if r.get("max_compression") is not None]
-            slip = [r["max_slip_m"] for r in trials if r.get("max_slip_m") is not None]
-            sim_peak = [
-                r["sim_peak_squeeze"] for r in trials if r.get("sim_peak_squeeze") is not None
-            ]
+            comp = recorded(trials, "max_compression")
+            slip = recorded(trials, "max_slip_m")
+            sim_peak = recorded(trials, "sim_peak_squeeze")
             stats.append(
                 {
                     "method": method,
@@ -308,7 +311,6 @@ def table(rows: list[dict], methods: list[str], objects: list[str]) -> tuple[str
                     "success_rate": sum(r["success"] for r in trials) / len(trials),
                     "peak_compression": max(comp) if comp else None,
                     "mean_compression": sum(comp) / len(comp) if comp else None,
-                    # runs before this field have none: "n/a"
                     "sim_peak_squeeze": max(sim_peak) if sim_peak else None,
                     "max_slip_m": max(slip) if slip else None,
                     "regrasps": sum(r.get("regrasps", 0) for r in trials),

@@ -141,6 +141,31 @@ def test_the_table_gives_the_sims_own_peak_squeeze_where_the_trials_have_it(
     assert "| mozzarella | fixed_width | 1 | 100% | 0.310 | 0.310 | n/a |" in markdown
 
 
+def test_the_placed_columns_compare_only_the_trials_that_were_placed(
+    grasp_benchmark, monkeypatch, tmp_path
+):
+    rows = [
+        trial_row("visual", "mozzarella", 0, compression=0.28),
+        trial_row("visual", "mozzarella", 1, compression=0.32),
+        trial_row("visual", "mozzarella", 2, success=False, compression=0.45),  # crushed
+        trial_row("fixed_width", "mozzarella", 0, compression=0.30),
+        trial_row("fixed_width", "mozzarella", 1, success=False, compression=0.50),
+        trial_row("visual", "croissant", 0, compression=0.36),
+        trial_row("fixed_width", "croissant", 0, success=False, compression=0.21),  # not lifted
+    ]
+    out = tmp_path / "merged"
+    assert merge(grasp_benchmark, monkeypatch, out, [write_run(tmp_path / "run", rows)]) == 0
+    data = json.loads((out / "grasp_benchmark.json").read_text())
+    visual = next(
+        s for s in data["stats"] if s["method"] == "visual" and s["object"] == "mozzarella"
+    )
+    assert visual["placed_mean_compression"] == pytest.approx(0.30)
+    markdown = (out / "grasp_benchmark.md").read_text()
+    # peaks over all trials 0.45 / 0.50; the placed trials' means 0.300 / 0.300
+    assert "| 0.90x | 0.300 | 1.00x |" in markdown
+    assert "| 1.71x | 0.360 | n/a (fixed_width placed none) |" in markdown
+
+
 def test_a_merge_refuses_a_trial_two_runs_both_hold(grasp_benchmark, monkeypatch, tmp_path, capsys):
     first = write_run(tmp_path / "first", [trial_row("visual", "can", 3)])
     second = write_run(tmp_path / "second", [trial_row("visual", "can", 3)])

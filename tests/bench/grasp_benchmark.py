@@ -75,7 +75,9 @@ DEFINITIONS = (
     "Success = goal succeeded, lifted and placed within 3 cm and not damaged. Compression = peak "
     "squeeze as a fraction of the rest extent, in the 30 Hz ground-truth samples; sim peak "
     "squeeze = the simulator's own every-step peak, which sets its damage flag (n/a: a run "
-    "from before it was recorded)."
+    "from before it was recorded). Placed = the successful trials only: the last two columns "
+    "compare their mean peak compression with the fixed-width close's placed trials (none "
+    "placed: no compression of a held object to compare)."
 )
 SOFT = {"lettuce", "mozzarella", "croissant", "paper_towel_roll"}
 
@@ -303,6 +305,7 @@ def table(rows: list[dict], methods: list[str], objects: list[str]) -> tuple[str
             comp = recorded(trials, "max_compression")
             slip = recorded(trials, "max_slip_m")
             sim_peak = recorded(trials, "sim_peak_squeeze")
+            placed = recorded([r for r in trials if r["success"]], "max_compression")
             stats.append(
                 {
                     "method": method,
@@ -311,6 +314,7 @@ def table(rows: list[dict], methods: list[str], objects: list[str]) -> tuple[str
                     "success_rate": sum(r["success"] for r in trials) / len(trials),
                     "peak_compression": max(comp) if comp else None,
                     "mean_compression": sum(comp) / len(comp) if comp else None,
+                    "placed_mean_compression": sum(placed) / len(placed) if placed else None,
                     "sim_peak_squeeze": max(sim_peak) if sim_peak else None,
                     "max_slip_m": max(slip) if slip else None,
                     "regrasps": sum(r.get("regrasps", 0) for r in trials),
@@ -318,8 +322,9 @@ def table(rows: list[dict], methods: list[str], objects: list[str]) -> tuple[str
             )
     lines = [
         "| object | method | trials | success | peak compression | mean compression | "
-        "sim peak squeeze | max slip [mm] | re-grasps | compression vs fixed_width |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "sim peak squeeze | max slip [mm] | re-grasps | compression vs fixed_width | "
+        "placed: mean compression | placed: vs fixed_width |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s in stats:
         base = next(
@@ -328,13 +333,18 @@ def table(rows: list[dict], methods: list[str], objects: list[str]) -> tuple[str
         ratio = "n/a"
         if base and base["peak_compression"] and s["peak_compression"] is not None:
             ratio = f"{s['peak_compression'] / base['peak_compression']:.2f}x"
+        placed_ratio = "n/a"
+        if base and base["placed_mean_compression"] is None:
+            placed_ratio = "n/a (fixed_width placed none)"
+        elif base and s["placed_mean_compression"] is not None:
+            placed_ratio = f"{s['placed_mean_compression'] / base['placed_mean_compression']:.2f}x"
         fmt = lambda v, f: "n/a" if v is None else f.format(v)  # noqa: E731
         lines.append(
             f"| {s['object']} | {s['method']} | {s['trials']} | {s['success_rate'] * 100:.0f}% | "
             f"{fmt(s['peak_compression'], '{:.3f}')} | {fmt(s['mean_compression'], '{:.3f}')} | "
             f"{fmt(s['sim_peak_squeeze'], '{:.3f}')} | "
             f"{fmt(s['max_slip_m'] and s['max_slip_m'] * 1000, '{:.1f}')} | {s['regrasps']} | "
-            f"{ratio} |"
+            f"{ratio} | {fmt(s['placed_mean_compression'], '{:.3f}')} | {placed_ratio} |"
         )
     return "\n".join(lines) + "\n", stats
 

@@ -46,6 +46,7 @@ class FakeWorld:
         # (locating the object); otherwise, or when None, a square around the image centre
         # (180, 180) scaled by s_f.
         self.object_points: np.ndarray | None = None
+        self.camera_in_hand = np.eye(4)  # the wrist camera's pose in the hand frame
         self.epoch = 1
         self.gripper_fails = False
         self.hand_follows = True
@@ -204,10 +205,11 @@ class FakeWorld:
     CAMERA_MATRIX = np.array([[400.0, 0.0, 180.0], [0.0, 400.0, 180.0], [0.0, 0.0, 1.0]])
 
     def camera_model(self, frame_id):
-        # A camera at the hand origin looking along the hand z axis, principal point (180, 180).
+        # A camera at camera_in_hand (default the hand origin) looking along its z axis,
+        # principal point (180, 180).
         if not self.camera_known or frame_id != "camera_optical_frame":
             return None
-        return self.CAMERA_MATRIX, self.hand.matrix()
+        return self.CAMERA_MATRIX, self.hand.matrix() @ self.camera_in_hand
 
     def estimate_stiffness(self, text):
         return self.stiffness
@@ -296,7 +298,7 @@ class FakeWorld:
             pixels, visible = 180 + scaling * square * [1.0, rows], np.ones(4, dtype=bool)
             pixels += [0.0, 30.0 if slid else 0.0]
         else:
-            camera = np.linalg.inv(self.hand.matrix())
+            camera = np.linalg.inv(self.hand.matrix() @ self.camera_in_hand)
             local = self.object_points @ camera[:3, :3].T + camera[:3, 3]
             image = local @ self.CAMERA_MATRIX.T
             visible = local[:, 2] > 0

@@ -11,6 +11,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "python"))
 
 from visgrasp_task.geometry import (  # noqa: E402
     Pose,
+    away_from_camera_side,
     finger_axis_on_table,
     matrix_to_quaternion,
     pixel_ray,
@@ -197,3 +198,17 @@ def test_finger_axis_on_the_table():
     pointing_along_y = [math.sin(math.pi / 4), 0.0, 0.0, math.cos(math.pi / 4)]  # hand y up
     with pytest.raises(ValueError, match="vertical"):
         finger_axis_on_table(pointing_along_y)
+
+
+def test_a_point_is_moved_along_the_pads_away_from_the_camera_side():
+    fingers = np.array([1.0, 0.0])  # pads along world y
+    hand = [0.5, 0.0]
+    # the camera 8 cm beside the fingers on +y (and 1 cm along them, which does not count)
+    moved = away_from_camera_side([0.51, 0.02], hand, [0.51, 0.08], fingers, 0.009)
+    assert moved == pytest.approx([0.51, 0.011])
+    moved = away_from_camera_side([0.51, 0.02], hand, [0.5, -0.08], fingers, 0.009)
+    assert moved == pytest.approx([0.51, 0.029])
+    # a camera on the finger axis has no side: unchanged
+    assert away_from_camera_side([0.51, 0.02], hand, [0.58, 0.0], fingers, 0.009) == pytest.approx(
+        [0.51, 0.02]
+    )

@@ -180,6 +180,25 @@ def test_hand_is_centred_on_the_object_seen(tmp_path):
     assert max(c.position[0] for c in world.commands) == pytest.approx(0.52)
 
 
+@pytest.mark.parametrize("camera_x", [0.03, -0.03])
+def test_the_located_point_is_moved_away_from_the_camera_side_along_the_pads(tmp_path, camera_x):
+    # The test config's hand has its fingers along world y and its x axis along world x, so a
+    # camera offset along the hand's x sits beside the fingers on the pads' axis (world x). The
+    # object is seen exactly; the configured bias moves it 9 mm away from that side.
+    world = FakeWorld()
+    world.object_points = ring([0.52, -0.01], 0.015, 0.15)
+    world.camera_in_hand[0, 3] = camera_x
+    task, _ = make_task(
+        world, tmp_path, center_on_object=True, center_axes="both", locate_camera_side_bias=0.009
+    )
+    result = task.run(Goal("lettuce"))
+    assert result.success, result.reason
+    expected_x = 0.52 - 0.009 * np.sign(camera_x)
+    assert np.allclose(result.located_point, [expected_x, -0.01, 0.15])
+    grasp = min(world.commands, key=lambda c: c.position[2])
+    assert grasp.position[:2].tolist() == pytest.approx([expected_x, -0.01], abs=1e-6)
+
+
 @pytest.mark.parametrize(("yaw", "expected_xy"), [(0.0, [0.5, -0.01]), (np.pi / 2, [0.52, 0.0])])
 def test_hand_is_centred_only_along_the_finger_axis_by_default(tmp_path, yaw, expected_xy):
     # The test config's hand (180 deg about x) has its fingers along world y; turned a quarter
@@ -1148,6 +1167,9 @@ def test_config_errors():
         config_from_dict({"min_points": 2})
     with pytest.raises(ConfigError, match="center_axes"):
         config_from_dict({"center_axes": "pads"})
+    for bias in (-0.001, 0.05, float("nan")):
+        with pytest.raises(ConfigError, match="locate_camera_side_bias"):
+            config_from_dict({"locate_camera_side_bias": bias})
     with pytest.raises(ConfigError, match="regrasp.after_tracks_lost must be true or false"):
         config_from_dict({"regrasp": {"after_tracks_lost": "false"}})  # bool("false") is True
     with pytest.raises(ConfigError, match="behind_d_ratio"):

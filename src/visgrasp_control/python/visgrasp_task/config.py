@@ -173,6 +173,9 @@ class TaskConfig:
     # fingers: moved only along the finger closing axis, where the located point is within
     # ~2 mm; both: also along the pads, where it lands 7-16 mm towards the wrist camera.
     center_axes: str = "fingers"
+    # [m] the located point moved this far along the pads away from the wrist camera's side
+    # before use (the camera sees mostly the object's near side); 0 = as triangulated.
+    locate_camera_side_bias: float = 0.0
     max_center_offset: float = 0.04  # [m]
     locate_baseline: float = 0.04  # [m] hand moved between the two views
     locate_min_parallax: float = 0.02  # [rad] rays meeting at less give no depth
@@ -264,6 +267,11 @@ class TaskConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and 0 < value < 0.5):
                 raise ConfigError(f"{name} must be in (0, 0.5) m, got {value}")
+        bias = self.locate_camera_side_bias
+        if not (math.isfinite(bias) and 0 <= bias <= self.max_center_offset):
+            raise ConfigError(
+                f"locate_camera_side_bias must be in [0, max_center_offset] m, got {bias}"
+            )
         if not (math.isfinite(self.locate_min_parallax) and 0 < self.locate_min_parallax < 1):
             raise ConfigError(
                 f"locate_min_parallax must be in (0, 1) rad, got {self.locate_min_parallax}"

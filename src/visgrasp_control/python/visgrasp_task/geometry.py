@@ -81,6 +81,18 @@ def finger_axis_on_table(hand_orientation) -> np.ndarray:
     return axis / norm
 
 
+def away_from_camera_side(point_xy, hand_xy, camera_xy, fingers, distance: float) -> np.ndarray:
+    """point_xy moved distance along the pads (the table direction across the finger axis)
+    away from the side of the hand the camera is on; unchanged where the camera sits on the
+    finger axis (no side)."""
+    pads = np.array([-fingers[1], fingers[0]], float)
+    side = float(np.dot(np.asarray(camera_xy, float) - np.asarray(hand_xy, float), pads))
+    moved = np.asarray(point_xy, float).copy()
+    if abs(side) > 1e-6:
+        moved -= distance * math.copysign(1.0, side) * pads
+    return moved
+
+
 def turned_about_vertical(orientation, yaw: float) -> np.ndarray:
     """The orientation rotated by yaw [rad] about the world z axis."""
     turn = rpy_to_matrix(0.0, 0.0, yaw)

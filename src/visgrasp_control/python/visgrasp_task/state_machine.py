@@ -25,6 +25,7 @@ from visgrasp_task.calibration import (
 from visgrasp_task.config import TaskConfig
 from visgrasp_task.geometry import (
     Pose,
+    away_from_camera_side,
     finger_axis_on_table,
     hand_pose_for_tcp,
     locate_from_two_views,
@@ -979,6 +980,13 @@ class PickAndPlaceTask:
                 f"only {len(points)} tracked points triangulated between the table and the "
                 f"camera from the two views (min_points {config.min_points})",
             )
+        centre[:2] = away_from_camera_side(
+            centre[:2],
+            approach.position[:2],
+            first_camera[1][:2, 3],
+            fingers,
+            config.locate_camera_side_bias,
+        )
         self._result.located_point = tuple(float(v) for v in centre)
         self._result.located_points = len(points)
         offset = centre[:2] - footprint.position[:2]

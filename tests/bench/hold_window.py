@@ -9,11 +9,14 @@ motions from `config/task.yaml` with the trapezoidal speed profile: the slow lif
 `min_converge_lift`, the lift to `lift_height`, `lift_hold` still, and the transport across
 to the place pose rising to the approach height. Prints, per run, the squeeze at the closed
 width, the ground-truth slip in the slow lift and at the end, the object's height above the
-table at the end and the peak squeeze (damage at the catalogue's damage_squeeze). ~30 s per
-soft run on 2 cores.
+table at the end, the peak squeeze (damage at the catalogue's damage_squeeze) and the largest
+turn of the object about the finger axis from the closed grasp to the end of the lift's hold
+(`roll_deg`). `--pad-offsets` closes the fingers that far along the pads (world x) off the
+object's centre: a ball held off its centre there turns about the finger axis as it is lifted.
+~30 s per soft run on 2 cores.
 
     python3 tests/bench/hold_window.py [--objects croissant] [--trials 0,7,8]
-                                       [--widths 0.044,0.040,0.036]
+                                       [--widths 0.044,0.040,0.036] [--pad-offsets 0,0.005]
 Trial k uses the grasp benchmark's seed 1000 k + 17.
 """
 
@@ -21,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 
@@ -35,7 +39,9 @@ from grasp_benchmark import JITTER  # noqa: E402  (beside this file)
 from visgrasp_sim.catalogue import Jitter  # noqa: E402
 from visgrasp_sim.world import FINGER_TIP_OFFSET, World  # noqa: E402
 from visgrasp_task.config import config_from_node_params  # noqa: E402
-from visgrasp_task.geometry import Pose, straight_line  # noqa: E402
+from visgrasp_task.geometry import Pose, quaternion_to_matrix, straight_line  # noqa: E402
+
+ROLL_SAMPLES = 8  # the object's turn is read this many times in the slow lift
 
 
 def benchmark_jitter() -> Jitter:
@@ -57,21 +63,49 @@ def follow(sim: World, start: np.ndarray, goal: np.ndarray, speed: float, task) 
     return np.asarray(goal, float)
 
 
-def hold_run(sim: World, name: str, seed: int, width: float, jitter, task, close_time: float):
+def turn_about_fingers(sim: World, closed_quat) -> float:
+    """[deg] the object's turn about the finger axis (world y here) since closed_quat."""
+    turn = quaternion_to_matrix(sim.object_pose()[1]) @ quaternion_to_matrix(closed_quat).T
+    angle = math.acos(max(-1.0, min(1.0, (np.trace(turn) - 1.0) / 2.0)))
+    if angle < 1e-9:
+        return 0.0
+    axis_y = (turn[0, 2] - turn[2, 0]) / (2.0 * math.sin(angle))
+    return abs(math.degrees(angle * axis_y))
+
+
+def hold_run(
+    sim: World,
+    name: str,
+    seed: int,
+    width: float,
+    jitter,
+    task,
+    close_time: float,
+    pad_offset: float = 0.0,
+):
     sim.reset(name, seed, jitter)
     position, _ = sim.object_pose()
     pads = task.grasp_height_for(name)
-    hand = np.array([position[0], position[1], sim.table_top + pads + FINGER_TIP_OFFSET])
+    hand = np.array(
+        [position[0] + pad_offset, position[1], sim.table_top + pads + FINGER_TIP_OFFSET]
+    )
     sim.reset(name, seed, jitter, hand_position=hand)
     sim.set_hand_target(hand)
     sim.set_gripper_width(width, 0.02)
     sim.step_for(close_time)
     closed, closed_width = sim.ground_truth(), sim.gripper_width()
-    hand = follow(sim, hand, hand + [0, 0, task.min_converge_lift], task.speeds.grasp_lift, task)
+    closed_quat = sim.object_pose()[1]
+    roll = 0.0
+    slow_lift = task.min_converge_lift / ROLL_SAMPLES
+    for _ in range(ROLL_SAMPLES):
+        hand = follow(sim, hand, hand + [0, 0, slow_lift], task.speeds.grasp_lift, task)
+        roll = max(roll, turn_about_fingers(sim, closed_quat))
     slow_lift_slip = sim.ground_truth().slip
     lift = task.lift_height - task.min_converge_lift
     hand = follow(sim, hand, hand + [0, 0, lift], task.speeds.lift, task)
+    roll = max(roll, turn_about_fingers(sim, closed_quat))
     sim.step_for(task.lift_hold)
+    roll = max(roll, turn_about_fingers(sim, closed_quat))
     # The task's transport: across to above the place pose, rising to the approach height.
     across = task.place_pose.position[1] - task.pick_pose.position[1]
     rise = max(task.approach_height, task.lift_height) - task.lift_height
@@ -82,6 +116,7 @@ def hold_run(sim: World, name: str, seed: int, width: float, jitter, task, close
         "object": name,
         "seed": seed,
         "width": width,
+        "pad_offset": pad_offset,
         "closed_width": round(closed_width, 4),
         "squeeze_closed": round(closed.peak_squeeze, 3),
         "slow_lift_slip": round(slow_lift_slip, 4),
@@ -90,6 +125,7 @@ def hold_run(sim: World, name: str, seed: int, width: float, jitter, task, close
         "held": bool(end.lifted),
         "peak_squeeze": round(end.peak_squeeze, 3),
         "damaged": bool(end.damaged),
+        "roll_deg": round(roll, 1),
     }
 
 
@@ -99,25 +135,36 @@ def main(argv=None) -> int:
     parser.add_argument("--trials", default="0,7,8")
     parser.add_argument("--widths", default="0.044,0.040,0.036")
     parser.add_argument("--close-time", type=float, default=2.5, help="[s] fingers closing")
+    parser.add_argument("--pad-offsets", default="0", help="[m] hand off the object along the pads")
     args = parser.parse_args(argv)
     with open(TASK_YAML) as handle:
         task = config_from_node_params(yaml.safe_load(handle))
     jitter = benchmark_jitter()
     trials = [int(t) for t in args.trials.split(",")]
     widths = [float(w) for w in args.widths.split(",")]
-    held: dict[tuple[str, float], list[bool]] = {}
+    offsets = [float(o) for o in args.pad_offsets.split(",")]
+    held: dict[tuple[str, float, float], list[bool]] = {}
     with World(camera_config={"width": 160, "height": 120, "rate": 30.0}) as sim:
         for name in args.objects.split(","):
             for trial in trials:
                 for width in widths:
-                    row = hold_run(
-                        sim, name, 1000 * trial + 17, width, jitter, task, args.close_time
-                    )
-                    print(json.dumps(row), flush=True)
-                    held.setdefault((name, width), []).append(row["held"] and not row["damaged"])
-    print("object, width [mm]: held intact / runs")
-    for (name, width), runs in held.items():
-        print(f"  {name}, {width * 1000:.1f}: {sum(runs)}/{len(runs)}")
+                    for offset in offsets:
+                        row = hold_run(
+                            sim,
+                            name,
+                            1000 * trial + 17,
+                            width,
+                            jitter,
+                            task,
+                            args.close_time,
+                            offset,
+                        )
+                        print(json.dumps(row), flush=True)
+                        runs = held.setdefault((name, width, offset), [])
+                        runs.append(row["held"] and not row["damaged"])
+    print("object, width [mm], pad offset [mm]: held intact / runs")
+    for (name, width, offset), runs in held.items():
+        print(f"  {name}, {width * 1000:.1f}, {offset * 1000:.1f}: {sum(runs)}/{len(runs)}")
     return 0
 
 

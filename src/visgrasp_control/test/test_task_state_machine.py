@@ -189,7 +189,12 @@ def test_the_located_point_is_moved_away_from_the_camera_side_along_the_pads(tmp
     world.object_points = ring([0.52, -0.01], 0.015, 0.15)
     world.camera_in_hand[0, 3] = camera_x
     task, _ = make_task(
-        world, tmp_path, center_on_object=True, center_axes="both", locate_camera_side_bias=0.009
+        world,
+        tmp_path,
+        center_on_object=True,
+        center_axes="both",
+        locate_camera_side_bias=0.002,  # the default; the goal's object has its own
+        locate_camera_side_biases={"lettuce": 0.009},
     )
     result = task.run(Goal("lettuce"))
     assert result.success, result.reason
@@ -1167,9 +1172,11 @@ def test_config_errors():
         config_from_dict({"min_points": 2})
     with pytest.raises(ConfigError, match="center_axes"):
         config_from_dict({"center_axes": "pads"})
-    for bias in (-0.001, 0.05, float("nan")):
+    for bias in (-0.001, 0.05, float("nan"), "9 mm"):
         with pytest.raises(ConfigError, match="locate_camera_side_bias"):
             config_from_dict({"locate_camera_side_bias": bias})
+        with pytest.raises(ConfigError, match="locate_camera_side_biases.lettuce"):
+            config_from_dict({"locate_camera_side_biases": {"lettuce": bias}})
     with pytest.raises(ConfigError, match="regrasp.after_tracks_lost must be true or false"):
         config_from_dict({"regrasp": {"after_tracks_lost": "false"}})  # bool("false") is True
     with pytest.raises(ConfigError, match="behind_d_ratio"):

@@ -174,8 +174,10 @@ class TaskConfig:
     # ~2 mm; both: also along the pads, where it lands 7-16 mm towards the wrist camera.
     center_axes: str = "fingers"
     # [m] the located point moved this far along the pads away from the wrist camera's side
-    # before use (the camera sees mostly the object's near side); 0 = as triangulated.
+    # before use (the camera sees mostly the object's near side), per object text, and the
+    # default; 0 = as triangulated.
     locate_camera_side_bias: float = 0.0
+    locate_camera_side_biases: dict = field(default_factory=dict)
     max_center_offset: float = 0.04  # [m]
     locate_baseline: float = 0.04  # [m] hand moved between the two views
     locate_min_parallax: float = 0.02  # [rad] rays meeting at less give no depth
@@ -227,6 +229,9 @@ class TaskConfig:
     def grasp_height_for(self, object_text: str) -> float:
         return float(self.grasp_heights.get(object_text, self.grasp_height))
 
+    def camera_side_bias_for(self, object_text: str) -> float:
+        return float(self.locate_camera_side_biases.get(object_text, self.locate_camera_side_bias))
+
     def validate(self) -> TaskConfig:
         for group in (self.speeds, self.timeouts):
             for item in fields(group):
@@ -267,11 +272,15 @@ class TaskConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and 0 < value < 0.5):
                 raise ConfigError(f"{name} must be in (0, 0.5) m, got {value}")
-        bias = self.locate_camera_side_bias
-        if not (math.isfinite(bias) and 0 <= bias <= self.max_center_offset):
-            raise ConfigError(
-                f"locate_camera_side_bias must be in [0, max_center_offset] m, got {bias}"
-            )
+        biases = {"locate_camera_side_bias": self.locate_camera_side_bias}
+        biases.update(
+            (f"locate_camera_side_biases.{k}", v) for k, v in self.locate_camera_side_biases.items()
+        )
+        for name, bias in biases.items():
+            if not (isinstance(bias, (int, float)) and math.isfinite(bias)) or not (
+                0 <= bias <= self.max_center_offset
+            ):
+                raise ConfigError(f"{name} must be in [0, max_center_offset] m, got {bias}")
         if not (math.isfinite(self.locate_min_parallax) and 0 < self.locate_min_parallax < 1):
             raise ConfigError(
                 f"locate_min_parallax must be in (0, 1) rad, got {self.locate_min_parallax}"

@@ -716,7 +716,7 @@ class PickAndPlaceTask:
         approach = pick.translated(dz=config.approach_height)
         self._move(approach, config.speeds.approach)
         if config.center_on_object:
-            footprint = self._locate_object(goal.prompt, footprint, approach)
+            footprint = self._locate_object(goal.prompt, object_text, footprint, approach)
             pick = self._hand_pose_for(footprint, height)
             self._move(pick.translated(dz=config.approach_height), config.speeds.approach)
         self._enter("descend")
@@ -936,7 +936,9 @@ class PickAndPlaceTask:
         self._record_width()
         self._move(pick, self.config.speeds.descend)
 
-    def _locate_object(self, prompt: str, footprint: Pose, approach: Pose) -> Pose:
+    def _locate_object(
+        self, prompt: str, object_text: str, footprint: Pose, approach: Pose
+    ) -> Pose:
         """Footprint under the object the wrist camera sees from the approach height: the tracked
         points are triangulated from two views, the second after moving the hand
         locate_baseline along the finger axis (the object's image then moves across the pads'
@@ -985,7 +987,7 @@ class PickAndPlaceTask:
             approach.position[:2],
             first_camera[1][:2, 3],
             fingers,
-            config.locate_camera_side_bias,
+            config.camera_side_bias_for(object_text),
         )
         self._result.located_point = tuple(float(v) for v in centre)
         self._result.located_points = len(points)

@@ -44,6 +44,9 @@ center_on_object: true                    # hand moved over the object seen from
 center_axes: fingers                      # fingers: only along the finger closing axis, where the
                                           # located point is within ~2 mm; both: also along the
                                           # pads (7-16 mm off towards the wrist camera)
+locate_camera_side_bias: 0.0              # [m] located point moved along the pads away from the
+                                          # camera's side (it sees the near side; mozzarella
+                                          # +8.4 mm); per object: locate_camera_side_biases
 max_center_offset: 0.04                   # [m] object seen farther from pick_pose (either mode,
                                           # both axes): object_not_detected
 locate_baseline: 0.04                     # [m] hand moved along the finger axis between the views

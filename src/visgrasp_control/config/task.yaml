@@ -131,6 +131,9 @@ regrasp: {attempts: 2, d_min_factor: 1.5, max_squeeze: 0.35, max_extra_squeeze: 
 # lift, if more than min_gap away (stop 30: croissants that fell in the lift's hold or the
 # transport were held 2.7-2.8 mm wider than their narrowest). d_ratio 0 = off.
 reclose: {d_ratio: 1.5, min_gap: 0.001, speed: 0.02}
+# The grasp benchmark's baselines (grasp_method fixed_width / force; no perception): a close to
+# fixed_width, or the hand's grasp action at `force` [N] with +-epsilon [m] (any contact width).
+baseline: {fixed_width: 0.045, force: 20.0, epsilon: 0.08, close_speed: 0.05, hold_time: 0.5}
 # Calibration trial (the paper's upward trial): the controller's D_min ramps from start_d_min at
 # d_min_rate [1/s] while the arm lifts; D over the first `window` frames with s_f steady, after
 # min_lift [m] of lift (its own gate, not the grasp's min_converge_lift), is D_min.

@@ -41,8 +41,6 @@ from visgrasp_sim.world import FINGER_TIP_OFFSET, World  # noqa: E402
 from visgrasp_task.config import config_from_node_params  # noqa: E402
 from visgrasp_task.geometry import Pose, quaternion_to_matrix, straight_line  # noqa: E402
 
-ROLL_SAMPLES = 8  # the object's turn is read this many times in the slow lift
-
 
 def benchmark_jitter() -> Jitter:
     return Jitter(
@@ -53,13 +51,18 @@ def benchmark_jitter() -> Jitter:
     )
 
 
-def follow(sim: World, start: np.ndarray, goal: np.ndarray, speed: float, task) -> np.ndarray:
-    """Hand target streamed along the task's profiled line at its rate; returns the goal."""
+def follow(
+    sim: World, start: np.ndarray, goal: np.ndarray, speed: float, task, each_waypoint=None
+) -> np.ndarray:
+    """Hand target streamed along the task's profiled line at its rate, each_waypoint() called
+    after each; returns the goal."""
     line = straight_line(Pose(start), Pose(goal), speed, task.rate_hz, task.acceleration)
     begin = sim.time
     for k, waypoint in enumerate(line, 1):
         sim.set_hand_target(waypoint.position)
         sim.step_for(begin + k / task.rate_hz - sim.time)  # on the rate's clock, not rounded steps
+        if each_waypoint is not None:
+            each_waypoint()
     return np.asarray(goal, float)
 
 
@@ -95,17 +98,19 @@ def hold_run(
     sim.step_for(close_time)
     closed, closed_width = sim.ground_truth(), sim.gripper_width()
     closed_quat = sim.object_pose()[1]
-    roll = 0.0
-    slow_lift = task.min_converge_lift / ROLL_SAMPLES
-    for _ in range(ROLL_SAMPLES):
-        hand = follow(sim, hand, hand + [0, 0, slow_lift], task.speeds.grasp_lift, task)
-        roll = max(roll, turn_about_fingers(sim, closed_quat))
+    turns = [0.0]
+
+    def read_turn():
+        turns.append(turn_about_fingers(sim, closed_quat))
+
+    slow_lift = [0, 0, task.min_converge_lift]
+    hand = follow(sim, hand, hand + slow_lift, task.speeds.grasp_lift, task, read_turn)
     slow_lift_slip = sim.ground_truth().slip
     lift = task.lift_height - task.min_converge_lift
-    hand = follow(sim, hand, hand + [0, 0, lift], task.speeds.lift, task)
-    roll = max(roll, turn_about_fingers(sim, closed_quat))
+    hand = follow(sim, hand, hand + [0, 0, lift], task.speeds.lift, task, read_turn)
     sim.step_for(task.lift_hold)
-    roll = max(roll, turn_about_fingers(sim, closed_quat))
+    read_turn()
+    roll = max(turns)
     # The task's transport: across to above the place pose, rising to the approach height.
     across = task.place_pose.position[1] - task.pick_pose.position[1]
     rise = max(task.approach_height, task.lift_height) - task.lift_height

@@ -277,9 +277,7 @@ class TaskConfig:
             (f"locate_camera_side_biases.{k}", v) for k, v in self.locate_camera_side_biases.items()
         )
         for name, bias in biases.items():
-            if not (isinstance(bias, (int, float)) and math.isfinite(bias)) or not (
-                0 <= bias <= self.max_center_offset
-            ):
+            if not (isinstance(bias, (int, float)) and 0 <= bias <= self.max_center_offset):
                 raise ConfigError(f"{name} must be in [0, max_center_offset] m, got {bias}")
         if not (math.isfinite(self.locate_min_parallax) and 0 < self.locate_min_parallax < 1):
             raise ConfigError(

@@ -66,6 +66,14 @@ def test_robot_local_and_remote_perception():
     assert node.machine_name in (None, "")
     eq = local.params["/pick_and_place_server/names/equilibrium_pose"].value
     assert eq.endswith("equilibrium_pose")
+    task = "/pick_and_place_server/"
+    assert local.params[task + "names/camera_info"].value == "/usb_cam/camera_info"
+    assert local.params[task + "arm_ee_offset"].value == pytest.approx(0.1034)
+    assert local.params[task + "tcp_frame"].value == "panda_hand_tcp"
+    assert "camera_in_hand" not in names(local)  # the user's hand-eye calibration, or none
+    calibrated = load(ROBOT, "rviz:=false", "camera_in_hand:=0.05 0 0.04 0 0 0 1")
+    node = names(calibrated)["camera_in_hand"]
+    assert node.args.split() == "0.05 0 0.04 0 0 0 1 panda_hand camera_optical_frame".split()
     remote = load(ROBOT, "rviz:=false", "gpu_host:=gpu-box")
     assert "gpu" in remote.machines
     assert names(remote)["perception_pipeline"].machine_name == "gpu"

@@ -3,6 +3,9 @@ action_name: /pick_and_place
 world_frame: world
 hand_frame: panda_hand
 hand_pose_source: tf            # tf | joint_states (URDF forward kinematics of robot_description)
+arm_ee_offset: 0.0              # [m] the pose sent on names/equilibrium_pose is of the frame this
+                                # far along hand_frame's z: 0 for the sim (it takes the hand's pose);
+                                # franka's impedance controller moves O_T_EE (robot.launch: 0.1034)
 names:
   equilibrium_pose: /equilibrium_pose
   grasp_state: /grasp_controller/state

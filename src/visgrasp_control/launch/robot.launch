@@ -17,12 +17,21 @@
   <arg name="camera_info" default="/usb_cam/camera_info"/>
   <arg name="start_usb_cam" default="false" doc="start usb_cam (not in Debian; ROS Noetic pkg)"/>
   <arg name="video_device" default="/dev/video0"/>
+  <arg name="camera_info_url" default="" doc="usb_cam's intrinsics, e.g. file:///home/robot/.ros/camera_info/wrist.yaml (camera_calibration); without them its K is zero and object centring fails"/>
+  <!-- Hand-eye calibration: camera_optical_frame in hand_frame, "x y z qx qy qz qw" (m). Empty:
+       publish that transform yourself; without it object centring fails ("no camera model"). -->
+  <arg name="camera_in_hand" default=""/>
+  <arg name="hand_frame" default="panda_hand"/>
   <!-- Arm and hand (franka_ros): equilibrium pose of franka_example_controllers'
        cartesian_impedance_example_controller, and the franka_gripper node's actions. -->
   <arg name="equilibrium_pose" default="/cartesian_impedance_example_controller/equilibrium_pose"/>
   <arg name="gripper_ns" default="/franka_gripper"/>
   <arg name="start_franka" default="false" doc="also start franka_ros (needs robot_ip)"/>
   <arg name="robot_ip" default="172.16.0.2"/>
+  <arg name="arm_id" default="panda"/>
+  <!-- The impedance controller moves O_T_EE: Desk's end effector, 0.1034 m past panda_hand for
+       the Franka Hand (franka_description's panda_hand_tcp). Set it to your Desk setting. -->
+  <arg name="ee_offset" default="0.1034"/>
   <arg name="world_frame" default="panda_link0"/>
   <!-- Perception (paper models; weights under $MODELS, see perception.yaml). -->
   <arg name="perception_config" default="$(find visgrasp_perception)/config/perception.yaml"/>
@@ -37,11 +46,19 @@
   <machine if="$(eval arg('gpu_host') != '')" name="gpu" address="$(arg gpu_host)"
            user="$(arg gpu_user)" env-loader="$(arg gpu_env_loader)" timeout="20"/>
 
-  <include if="$(arg start_franka)"
-           file="$(find franka_example_controllers)/launch/cartesian_impedance_example_controller.launch">
-    <arg name="robot_ip" value="$(arg robot_ip)"/>
-    <arg name="load_gripper" value="true"/>
-  </include>
+  <!-- franka_control and the impedance controller only: franka_example_controllers' own
+       launch file also starts an interactive marker that streams its pose on the same
+       equilibrium_pose topic, which would fight the task's. -->
+  <group if="$(arg start_franka)">
+    <include file="$(find franka_control)/launch/franka_control.launch">
+      <arg name="robot_ip" value="$(arg robot_ip)"/>
+      <arg name="load_gripper" value="true"/>
+    </include>
+    <rosparam command="load" subst_value="true"
+              file="$(find franka_example_controllers)/config/franka_example_controllers.yaml"/>
+    <node name="controller_spawner" pkg="controller_manager" type="spawner" respawn="false"
+          output="screen" args="cartesian_impedance_example_controller"/>
+  </group>
 
   <node if="$(arg start_usb_cam)" pkg="usb_cam" type="usb_cam_node" name="usb_cam">
     <param name="video_device" value="$(arg video_device)"/>
@@ -50,7 +67,10 @@
     <param name="framerate" value="30"/>
     <param name="pixel_format" value="yuyv"/>
     <param name="camera_frame_id" value="camera_optical_frame"/>
+    <param name="camera_info_url" value="$(arg camera_info_url)"/>
   </node>
+  <node unless="$(eval arg('camera_in_hand') == '')" pkg="tf2_ros" type="static_transform_publisher"
+        name="camera_in_hand" args="$(arg camera_in_hand) $(arg hand_frame) camera_optical_frame"/>
 
   <!-- Perception on the robot PC ... -->
   <node if="$(eval arg('gpu_host') == '')" pkg="visgrasp_perception" type="pipeline_node"
@@ -83,7 +103,11 @@
         output="screen">
     <rosparam command="load" file="$(find visgrasp_control)/config/task.yaml"/>
     <param name="world_frame" value="$(arg world_frame)"/>
+    <param name="hand_frame" value="$(arg hand_frame)"/>
+    <param name="arm_ee_offset" value="$(arg ee_offset)"/>
+    <param name="tcp_frame" value="$(arg arm_id)_hand_tcp"/>
     <param name="names/equilibrium_pose" value="$(arg equilibrium_pose)"/>
+    <param name="names/camera_info" value="$(arg camera_info)"/>
     <param name="names/gripper_ns" value="$(arg gripper_ns)"/>
     <param name="prior_path" value="$(find visgrasp_control)/config/dmin_prior.json"/>
     <param name="calibration/store_path" value="$(arg calibration_file)"/>

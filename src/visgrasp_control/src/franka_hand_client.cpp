@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 
 namespace visgrasp_control {
 
@@ -22,7 +23,42 @@ std::string describe(const actionlib::SimpleClientGoalState& state) {
   return text.empty() ? state.toString() : state.toString() + " (" + text + ")";
 }
 
+// Width clamped into the hand's stroke and the configured range; nothing when not finite.
+std::optional<double> safeWidth(double width, const FrankaHandOptions& options) {
+  if (!std::isfinite(width)) return std::nullopt;
+  const double lo = std::max(0.0, options.w_min);
+  const double hi = std::min(kFrankaHandMaxWidth, options.w_max);
+  return std::min(std::max(width, lo), hi);
+}
+
 }  // namespace
+
+std::string handOptionsError(const FrankaHandOptions& o) {
+  std::ostringstream out;
+  const auto check = [&out](const char* name, double value, bool ok, const char* expected) {
+    if (!(std::isfinite(value) && ok))
+      out << (out.tellp() > 0 ? "; " : "") << name << " = " << value << " " << expected;
+  };
+  check("w_min", o.w_min, o.w_min >= 0.0 && o.w_min < o.w_max, "must be in [0, w_max)");
+  check("w_max", o.w_max, o.w_max > 0.0 && o.w_max <= kFrankaHandMaxWidth,
+        "must be in (0, 0.08] m (the Franka Hand's stroke)");
+  check("move_speed", o.move_speed, o.move_speed > 0.0, "must be > 0");
+  check("grasp_speed", o.grasp_speed, o.grasp_speed > 0.0, "must be > 0");
+  check("grasp_force", o.grasp_force, o.grasp_force >= 0.0 && o.grasp_force <= kFrankaHandMaxForce,
+        "must be in [0, 140] N");
+  check("goal_timeout", o.goal_timeout, o.goal_timeout > 0.0, "must be > 0");
+  check("command_dead_band", o.command_dead_band, o.command_dead_band >= 0.0, "must be >= 0");
+  check("epsilon_inner", o.epsilon_inner, o.epsilon_inner >= 0.0, "must be >= 0");
+  check("epsilon_outer", o.epsilon_outer, o.epsilon_outer >= 0.0, "must be >= 0");
+  check("contact_tolerance", o.contact_tolerance, o.contact_tolerance >= 0.0, "must be >= 0");
+  check("contact_stall_time", o.contact_stall_time, o.contact_stall_time >= 0.0, "must be >= 0");
+  check("contact_stall_band", o.contact_stall_band, o.contact_stall_band >= 0.0, "must be >= 0");
+  check("contact_near_stall_time", o.contact_near_stall_time, o.contact_near_stall_time >= 0.0,
+        "must be >= 0");
+  check("contact_min_goal_age", o.contact_min_goal_age, o.contact_min_goal_age >= 0.0,
+        "must be >= 0");
+  return out.str();
+}
 
 FrankaHandClient::FrankaHandClient(const ros::NodeHandle& nh, const FrankaHandOptions& options)
     : nh_(nh),
@@ -31,6 +67,8 @@ FrankaHandClient::FrankaHandClient(const ros::NodeHandle& nh, const FrankaHandOp
       homing_(nh_, "homing", false),
       stop_(nh_, "stop", false),
       options_(options) {
+  const std::string error = handOptionsError(options);
+  if (!error.empty()) throw std::invalid_argument("franka hand options: " + error);
   joint_states_sub_ = nh_.subscribe("joint_states", 10, &FrankaHandClient::jointStatesCallback,
                                     this, ros::TransportHints().tcpNoDelay());
   worker_ = std::thread(&FrankaHandClient::workerLoop, this);
@@ -46,9 +84,15 @@ FrankaHandClient::~FrankaHandClient() {
   joint_states_sub_.shutdown();
 }
 
-void FrankaHandClient::setOptions(const FrankaHandOptions& options) {
+bool FrankaHandClient::setOptions(const FrankaHandOptions& options) {
+  const std::string error = handOptionsError(options);
   std::lock_guard<std::mutex> lock(mutex_);
+  if (!error.empty()) {
+    status_.fault = "refused hand options: " + error;
+    return false;
+  }
   options_ = options;
+  return true;
 }
 
 void FrankaHandClient::setRigid(bool rigid) {
@@ -60,7 +104,7 @@ bool FrankaHandClient::command(double width) {
   if (!std::isfinite(width)) return false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    pending_ = std::min(std::max(width, options_.w_min), options_.w_max);
+    pending_ = safeWidth(width, options_);
   }
   wake_.notify_one();
   return true;
@@ -69,11 +113,13 @@ bool FrankaHandClient::command(double width) {
 void FrankaHandClient::hold() {
   std::lock_guard<std::mutex> lock(mutex_);
   pending_.reset();
+  ++generation_;
 }
 
 void FrankaHandClient::resetGrasp() {
   std::lock_guard<std::mutex> lock(mutex_);
   reset_requested_ = true;
+  ++generation_;
   status_.contact = false;
   status_.grasped = false;
 }
@@ -88,13 +134,24 @@ void FrankaHandClient::requestHoming() {
 
 HandStatus FrankaHandClient::status() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return status_;
+  HandStatus status = status_;
+  if (status.has_measurement) {
+    // A clock that went back (a simulator reset) makes the sample stale too.
+    const double age = (ros::Time::now() - measured_at_).toSec();
+    status.has_measurement = age >= 0.0 && age <= kMeasurementMaxAge;
+  }
+  return status;
 }
 
 std::optional<double> FrankaHandClient::measuredWidth() const {
+  const HandStatus current = status();
+  if (!current.has_measurement) return std::nullopt;
+  return current.measured_width;
+}
+
+bool FrankaHandClient::cancelledSince(std::uint64_t generation) const {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (!status_.has_measurement) return std::nullopt;
-  return status_.measured_width;
+  return generation_ != generation;
 }
 
 void FrankaHandClient::jointStatesCallback(const sensor_msgs::JointStateConstPtr& msg) {
@@ -121,6 +178,7 @@ void FrankaHandClient::jointStatesCallback(const sensor_msgs::JointStateConstPtr
   }
   status_.has_measurement = true;
   status_.measured_width = width;
+  measured_at_ = now;
 }
 
 void FrankaHandClient::workerLoop() {
@@ -147,12 +205,14 @@ void FrankaHandClient::step() {
   FrankaHandOptions options;
   bool rigid = false;
   bool reset = false;
+  std::uint64_t generation = 0;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     options = options_;
     rigid = rigid_;
     reset = reset_requested_;
     reset_requested_ = false;
+    generation = generation_;
   }
   if (reset) {
     grasp_request_.reset();
@@ -182,6 +242,11 @@ void FrankaHandClient::step() {
   if (goal_ != Goal::kNone) return;
 
   if (grasp_request_) {
+    {
+      // A reset since this step began: the next step forgets the request.
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (reset_requested_) return;
+    }
     if (grasp_.isServerConnected()) {
       sendGrasp(*grasp_request_, options);
       grasp_width_ = grasp_request_;
@@ -222,6 +287,7 @@ void FrankaHandClient::step() {
     status_.contact = false;
   }
   if (have_sent_ && std::abs(*target - goal_width_) <= options.command_dead_band) return;
+  if (cancelledSince(generation)) return;  // held or reset after the target was taken
   sendMove(*target, options);
 }
 
@@ -363,23 +429,33 @@ bool FrankaHandClient::stalledAbove(const FrankaHandOptions& options, double tar
 }
 
 void FrankaHandClient::sendMove(double width, const FrankaHandOptions& options) {
+  const std::optional<double> safe = safeWidth(width, options);
+  if (!safe) {
+    setFault("refused a move to a non-finite width");
+    return;
+  }
   visgrasp_msgs::MoveGoal goal;
-  goal.width = width;
+  goal.width = *safe;
   goal.speed = options.move_speed;
   move_.sendGoal(goal);
   goal_ = Goal::kMove;
   goal_sent_ = ros::Time::now();
-  goal_width_ = width;
+  goal_width_ = goal.width;
   have_sent_ = true;
   std::lock_guard<std::mutex> lock(mutex_);
   ++status_.goals_sent;
-  status_.last_goal_width = width;
+  status_.last_goal_width = goal.width;
   status_.busy = true;
 }
 
 void FrankaHandClient::sendGrasp(double width, const FrankaHandOptions& options) {
+  const std::optional<double> safe = safeWidth(width, options);
+  if (!safe) {
+    setFault("refused a grasp at a non-finite width");
+    return;
+  }
   visgrasp_msgs::GraspGoal goal;
-  goal.width = std::min(std::max(width, options.w_min), options.w_max);
+  goal.width = *safe;
   goal.epsilon.inner = options.epsilon_inner;
   goal.epsilon.outer = options.epsilon_outer;
   goal.speed = options.grasp_speed;

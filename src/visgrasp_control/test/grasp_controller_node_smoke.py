@@ -11,6 +11,7 @@ import dynamic_reconfigure.client
 import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticArray
+from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from visgrasp_msgs.msg import GraspState, TrackedPoints
@@ -56,8 +57,32 @@ class NodeSmokeTest(unittest.TestCase):
         with self.lock:
             return list(self.states)
 
+    def publish_fingers(self, stop):
+        """Finger joint_states of a hand that follows the commanded width at once (its actions
+        stay absent)."""
+        pub = rospy.Publisher("/franka_gripper/joint_states", JointState, queue_size=10)
+        while not stop.is_set() and not rospy.is_shutdown():
+            with self.lock:
+                width = self.states[-1].commanded_width if self.states else 0.08
+            pub.publish(JointState(name=["j1", "j2"], position=[width / 2, width / 2]))
+            time.sleep(0.02)
+
     def test_node(self):
         g0 = pp.grid(4)
+        # No finger width yet: no law step (its windup bounds need it), the fault says why.
+        states = self.play([g0] * 3)
+        self.assertTrue(all(s.status == "gripper_state_stale" for s in states), states)
+        self.assertTrue(all(s.phase == GraspState.PHASE_FAULT for s in states))
+        self.assertIn("no finger width on /franka_gripper/joint_states", states[-1].fault)
+        self.assertTrue(all(s.commanded_width == 0.08 for s in states))
+        stop = threading.Event()
+        fingers = threading.Thread(target=self.publish_fingers, args=(stop,), daemon=True)
+        fingers.start()
+        self.addCleanup(stop.set)
+        time.sleep(1.0)
+        with self.lock:
+            del self.states[:]
+
         states = self.play([g0] * 5)
         self.assertEqual(len(states), 5)
         self.assertTrue(all(s.status == "ok" for s in states), [s.status for s in states])

@@ -64,3 +64,33 @@ def test_a_lost_restore_is_kept_for_a_retry():
     client.reachable = True
     assert io.controller_set_param("d_min", None) == (True, "")
     assert client.config["d_min"] == 10.0
+
+
+class RecordingPublisher:
+    def __init__(self):
+        self.messages = []
+
+    def publish(self, msg):
+        self.messages.append(msg)
+
+
+def test_the_equilibrium_pose_is_of_the_arm_controllers_end_effector_frame(monkeypatch):
+    monkeypatch.setattr(ros_io.rospy.Time, "now", staticmethod(lambda: ros_io.rospy.Time(0)))
+    io = ros_io.RosTaskIO.__new__(ros_io.RosTaskIO)
+    io.world_frame, io.pose_pub = "panda_link0", RecordingPublisher()
+    hand_down = ros_io.Pose([0.5, 0.0, 0.3], [1.0, 0.0, 0.0, 0.0])  # hand z points down
+    io.arm_ee_offset = 0.0  # the sim takes the hand's own pose
+    io.command_pose(hand_down)
+    io.arm_ee_offset = ros_io.arm_ee_offset(0.1034)  # franka's O_T_EE with the Franka Hand
+    io.command_pose(hand_down)
+    sent = [m.pose.position for m in io.pose_pub.messages]
+    assert (sent[0].x, sent[0].y, sent[0].z) == pytest.approx((0.5, 0.0, 0.3))
+    assert (sent[1].x, sent[1].y, sent[1].z) == pytest.approx((0.5, 0.0, 0.3 - 0.1034))
+    assert io.pose_pub.messages[1].pose.orientation.x == pytest.approx(1.0)
+    assert io.pose_pub.messages[1].header.frame_id == "panda_link0"
+
+
+@pytest.mark.parametrize("value", [-0.01, 0.5, float("nan"), "0.1", True])
+def test_a_bad_arm_ee_offset_is_a_clear_error(value):
+    with pytest.raises(RuntimeError, match="arm_ee_offset"):
+        ros_io.arm_ee_offset(value)

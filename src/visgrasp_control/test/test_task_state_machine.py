@@ -1197,6 +1197,14 @@ def test_config_errors():
         config_from_dict({"workspace": {"upper": [0.8, 0.5]}})
     with pytest.raises(ConfigError, match="pick_pose outside the workspace"):
         config_from_dict({"pick_pose": {"position": [0.1, 0.0, 0.0]}})
+    for orientation in ([0.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0], ["a", 0, 0, 1]):
+        with pytest.raises(ConfigError, match="hand_orientation"):
+            config_from_dict({"hand_orientation": orientation})
+    with pytest.raises(ConfigError, match="gripper width range"):
+        config_from_dict({"gripper": {"max_width": 0.1}})  # past the Franka Hand's 80 mm
+    for force in (0.0, 200.0, float("nan")):
+        with pytest.raises(ConfigError, match="baseline force"):
+            config_from_dict({"baseline": {"force": force}})
 
 
 def test_corrupt_store_is_reported_and_replaced(tmp_path):

@@ -12,7 +12,7 @@ from visgrasp_perception.factory import build_pipeline
 from visgrasp_perception.overlay import draw_debug
 from visgrasp_perception.segmentation import GrabCutSegmenter
 
-from visgrasp_perception.config import make_config
+from visgrasp_perception.config import make_config, make_node_config
 
 
 def scene(shift=(0, 0)):
@@ -74,6 +74,10 @@ def test_config_validation():
         make_config({"tracker": {"backend": "magic"}})
     with pytest.raises(ConfigError, match="assignment.k"):
         make_config({"assignment": {"k": 0}})
+    node = {"image_topic": "/camera/image_raw", "tracker": {"backend": "lk"}}
+    assert make_node_config(node, ("image_topic",))["tracker"]["backend"] == "lk"
+    with pytest.raises(ConfigError, match="unknown perception parameter 'trackr'"):
+        make_node_config({"trackr": {"backend": "lk"}}, ("image_topic",))  # not silently ignored
 
 
 def test_lift_points():

@@ -19,6 +19,10 @@
 
 namespace visgrasp_control {
 
+constexpr double kFrankaHandMaxWidth = 0.08;   // [m] the Franka Hand's stroke
+constexpr double kFrankaHandMaxForce = 140.0;  // [N] its peak grasp force (70 N continuous)
+constexpr double kMeasurementMaxAge = 1.0;     // [s] joint_states older than this: width unknown
+
 struct FrankaHandOptions {
   double w_min = 0.0;                    // [m] targets are clamped to [w_min, w_max]
   double w_max = 0.08;                   // [m]
@@ -36,6 +40,9 @@ struct FrankaHandOptions {
   double epsilon_inner = 0.005;          // [m]
   double epsilon_outer = 0.005;          // [m]
 };
+
+// Empty when the options are usable on the Franka Hand, else what is wrong with them.
+std::string handOptionsError(const FrankaHandOptions& options);
 
 struct HandStatus {
   bool server_connected = false;
@@ -60,7 +67,8 @@ class FrankaHandClient {
   FrankaHandClient(const FrankaHandClient&) = delete;
   FrankaHandClient& operator=(const FrankaHandClient&) = delete;
 
-  void setOptions(const FrankaHandOptions& options);
+  // Refuses options handOptionsError() finds wrong (keeps the ones in use; returns false).
+  bool setOptions(const FrankaHandOptions& options);
   void setRigid(bool rigid);
 
   // Never blocks on the hand: keeps the latest target, sent when the running goal ends.
@@ -74,6 +82,8 @@ class FrankaHandClient {
   void requestHoming();
 
   HandStatus status() const;
+  // The latest finger width, or nothing when joint_states are missing or older than
+  // kMeasurementMaxAge.
   std::optional<double> measuredWidth() const;
 
  private:
@@ -91,6 +101,8 @@ class FrankaHandClient {
   void sendMove(double width, const FrankaHandOptions& options);
   void sendGrasp(double width, const FrankaHandOptions& options);
   void setFault(const std::string& fault);
+  // True when hold() or resetGrasp() came after `generation` was read: nothing may be sent.
+  bool cancelledSince(std::uint64_t generation) const;
 
   ros::NodeHandle nh_;
   actionlib::SimpleActionClient<visgrasp_msgs::MoveAction> move_;
@@ -107,6 +119,8 @@ class FrankaHandClient {
   std::optional<double> pending_;
   bool homing_requested_ = false;
   bool reset_requested_ = false;
+  std::uint64_t generation_ = 0;  // counts hold() and resetGrasp() calls
+  ros::Time measured_at_;
   std::deque<Sample> samples_;
   HandStatus status_;
   bool running_ = true;

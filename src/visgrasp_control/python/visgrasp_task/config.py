@@ -143,6 +143,8 @@ class Workspace:
         return ", ".join(problems)
 
 
+FRANKA_HAND_MAX_WIDTH = 0.08  # [m] the Franka Hand's stroke
+FRANKA_HAND_MAX_FORCE = 140.0  # [N] its peak grasp force (70 N continuous)
 GRASP_METHODS = ("visual", "fixed_width", "force")
 CENTER_AXES = ("fingers", "both")
 
@@ -239,7 +241,7 @@ class TaskConfig:
                 if not (math.isfinite(value) and value > 0):
                     raise ConfigError(f"{item.name} must be positive, got {value}")
         limits = self.gripper
-        if not (0 <= limits.min_width < limits.max_width <= 0.2):
+        if not (0 <= limits.min_width < limits.max_width <= FRANKA_HAND_MAX_WIDTH):
             raise ConfigError(f"bad gripper width range [{limits.min_width}, {limits.max_width}]")
         if not (limits.min_width <= limits.open_width <= limits.max_width):
             raise ConfigError(f"open_width {limits.open_width} outside the gripper range")
@@ -259,7 +261,10 @@ class TaskConfig:
         for key, value in self.grasp_heights.items():
             if not (isinstance(value, (int, float)) and 0 < value < 1.0):
                 raise ConfigError(f"grasp_heights.{key} must be in (0, 1) m, got {value}")
-        self.hand_orientation = list(Pose([0, 0, 0], self.hand_orientation).orientation)
+        try:
+            self.hand_orientation = list(Pose([0, 0, 0], self.hand_orientation).orientation)
+        except (TypeError, ValueError) as error:
+            raise ConfigError(f"hand_orientation (x y z w): {error}") from error
         if self.lift_height < self.grasp_lift_max:
             raise ConfigError("lift_height must be at least grasp_lift_max")
         for name, value in (
@@ -294,8 +299,13 @@ class TaskConfig:
         base = self.baseline
         if not (limits.min_width <= base.fixed_width <= limits.max_width):
             raise ConfigError(f"baseline.fixed_width {base.fixed_width} outside the gripper range")
-        if not (base.force > 0 and base.epsilon >= 0 and base.close_speed > 0):
-            raise ConfigError("baseline force and close_speed must be positive, epsilon >= 0")
+        if not (
+            0 < base.force <= FRANKA_HAND_MAX_FORCE and base.epsilon >= 0 and base.close_speed > 0
+        ):
+            raise ConfigError(
+                f"baseline force must be in (0, {FRANKA_HAND_MAX_FORCE:.0f}] N (the Franka Hand's "
+                "peak), close_speed positive, epsilon >= 0"
+            )
         if self.min_points < 3:
             raise ConfigError("min_points must be at least 3 (Procrustes needs 3 points)")
         if not (math.isfinite(self.lift_hold) and 0 <= self.lift_hold <= 10):
@@ -385,7 +395,10 @@ def _apply(target, values: dict, prefix: str) -> None:
                 raise ConfigError(f"{prefix}{key} must be a map")
             setattr(target, key, {" ".join(str(k).lower().split()): v for k, v in value.items()})
         elif isinstance(current, list):
-            setattr(target, key, [float(v) for v in value])
+            try:
+                setattr(target, key, [float(v) for v in value])
+            except (TypeError, ValueError) as error:
+                raise ConfigError(f"{prefix}{key} must be a list of numbers: {error}") from error
         elif isinstance(current, Pose):
             setattr(target, key, Pose.from_dict(value, current.orientation))
         elif hasattr(current, "__dataclass_fields__"):
@@ -404,7 +417,14 @@ def _apply(target, values: dict, prefix: str) -> None:
 
 
 # Keys of the node's parameters (config/task.yaml) that only the ROS wrapper reads.
-ROS_ONLY_KEYS = ("names", "world_frame", "hand_frame", "hand_pose_source", "action_name")
+ROS_ONLY_KEYS = (
+    "names",
+    "world_frame",
+    "hand_frame",
+    "hand_pose_source",
+    "action_name",
+    "arm_ee_offset",
+)
 
 
 def config_from_node_params(params: dict) -> TaskConfig:

@@ -25,7 +25,7 @@ from visgrasp_msgs.msg import (
     TrackedPoints,
 )
 from visgrasp_msgs.srv import EstimateStiffness, StartGrasp, StartTracking
-from visgrasp_task.geometry import Pose
+from visgrasp_task.geometry import Pose, tcp_of_hand
 from visgrasp_task.kinematics import KinematicsError, UrdfTree
 from visgrasp_task.state_machine import GraspSnapshot, StiffnessEstimate, TrackedFrame
 
@@ -46,6 +46,18 @@ def transform_to_pose(transform) -> Pose:
     return Pose([t.x, t.y, t.z], [q.x, q.y, q.z, q.w])
 
 
+def arm_ee_offset(value) -> float:
+    """The arm_ee_offset parameter [m]: where along hand_frame's z the arm controller's
+    end-effector frame lies (franka's Cartesian impedance controller moves O_T_EE, 0.1034 m
+    past panda_hand with the Franka Hand's default end effector; the simulator takes the hand's
+    own pose, 0)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise RuntimeError(f"arm_ee_offset must be a number [m], got {value!r}")
+    if not (math.isfinite(value) and 0.0 <= value < 0.3):
+        raise RuntimeError(f"arm_ee_offset must be in [0, 0.3) m, got {value}")
+    return float(value)
+
+
 class RosTaskIO:
     """One instance per node; `server` is the actionlib SimpleActionServer of the goal."""
 
@@ -58,7 +70,10 @@ class RosTaskIO:
         self.stiffness_timeout = float(params.get("stiffness_timeout", 30.0))
         self.min_width = float(params.get("min_width", 0.0))
         self.max_width = float(params.get("max_width", 0.08))
+        self.arm_ee_offset = arm_ee_offset(params.get("arm_ee_offset", 0.0))
         names = params.get("names", {})
+        if not isinstance(names, dict):
+            raise RuntimeError(f"names must be a map of topic and service names, got {names!r}")
         self._lock = threading.Lock()
         self._state: GraspSnapshot | None = None
         self._state_msg: GraspState | None = None
@@ -224,9 +239,12 @@ class RosTaskIO:
         return transform_to_pose(stamped.transform).matrix()
 
     def command_pose(self, pose: Pose) -> None:
+        """Sends the hand pose as the pose of the arm controller's end-effector frame."""
         msg = PoseStamped()
         msg.header.stamp = rospy.Time.now()
         msg.header.frame_id = self.world_frame
+        if self.arm_ee_offset:
+            pose = Pose(tcp_of_hand(pose, self.arm_ee_offset), pose.orientation)
         pose_to_msg(pose, msg.pose)
         self.pose_pub.publish(msg)
 

@@ -96,6 +96,37 @@ LawParams lawFromConfig(const Config& c, GraspMode mode) {
   return p;
 }
 
+// Values on the parameter server that dynamic_reconfigure would silently replace: of the wrong
+// type (it keeps the .cfg default), not finite or outside the .cfg range (it clamps).
+std::string serverParamProblems(const ros::NodeHandle& pnh) {
+  const Config& lowest = Config::__getMin__();
+  const Config& highest = Config::__getMax__();
+  std::ostringstream out;
+  for (const auto& description : Config::__getParamDescriptions__()) {
+    XmlRpc::XmlRpcValue value;
+    if (!pnh.getParam(description->name, value)) continue;  // absent: the .cfg default
+    const bool is_int = value.getType() == XmlRpc::XmlRpcValue::TypeInt;
+    const bool is_double = value.getType() == XmlRpc::XmlRpcValue::TypeDouble;
+    const bool wants_int = description->type == "int";
+    if (!(is_int || (is_double && !wants_int))) {
+      out << (out.tellp() > 0 ? "; " : "") << description->name << " is not "
+          << (wants_int ? "an integer" : "a number");
+      continue;
+    }
+    const double number = is_int ? static_cast<int>(value) : static_cast<double>(value);
+    boost::any lo, hi;
+    description->getValue(lowest, lo);
+    description->getValue(highest, hi);
+    const double min = wants_int ? boost::any_cast<int>(lo) : boost::any_cast<double>(lo);
+    const double max = wants_int ? boost::any_cast<int>(hi) : boost::any_cast<double>(hi);
+    if (!(std::isfinite(number) && number >= min && number <= max)) {
+      out << (out.tellp() > 0 ? "; " : "") << description->name << " = " << number << " outside ["
+          << min << ", " << max << "]";
+    }
+  }
+  return out.str();
+}
+
 const char* phaseName(std::uint8_t phase) {
   switch (phase) {
     case GraspState::PHASE_IDLE:
@@ -139,6 +170,8 @@ class GraspControllerNodelet : public nodelet::Nodelet {
                     const std::string& fault, std::uint32_t valid_points);
   GraspMode resolveMode(const visgrasp_msgs::StartGrasp::Request& req, std::string* text);
   FrankaHandOptions handOptions(const Config& c) const;
+  // Fault on every state message while the startup parameters were bad.
+  void noteParameterError(const std::string& error);
 
   ros::NodeHandle nh_;
   ros::NodeHandle pnh_;
@@ -157,6 +190,7 @@ class GraspControllerNodelet : public nodelet::Nodelet {
   std::mutex mutex_;
   Config config_;
   bool configured_ = false;
+  std::string parameter_error_;  // bad startup parameters: never armed until restarted
   WidthController controller_;
   GraspMode default_mode_ = GraspMode::kDeformable;
   GraspMode grasp_mode_ = GraspMode::kDeformable;
@@ -179,6 +213,7 @@ class GraspControllerNodelet : public nodelet::Nodelet {
   std::string stiffness_service_;
   double stiffness_wait_ = 1.0;
   FrankaHandOptions base_hand_options_;
+  std::string hand_joint_states_;
 };
 
 void GraspControllerNodelet::onInit() {
@@ -216,8 +251,14 @@ void GraspControllerNodelet::onInit() {
   ros::NodeHandle mt_pnh = getMTPrivateNodeHandle();
   hand_ =
       std::make_unique<FrankaHandClient>(ros::NodeHandle(mt_nh, gripper_ns), base_hand_options_);
+  hand_joint_states_ = ros::NodeHandle(nh_, gripper_ns).resolveName("joint_states");
 
   state_pub_ = pnh_.advertise<GraspState>("state", 10);
+  const std::string server_problems = serverParamProblems(pnh_);
+  if (!server_problems.empty()) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    noteParameterError("bad parameters: " + server_problems);
+  }
   reconfigure_server_ = std::make_unique<dynamic_reconfigure::Server<Config>>(pnh_);
   reconfigure_server_->setCallback(
       [this](Config& config, std::uint32_t level) { reconfigure(config, level); });
@@ -234,7 +275,9 @@ void GraspControllerNodelet::onInit() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     watchdog_timeout = config_.watchdog_timeout;
-    if (auto_start) {
+    if (auto_start && !parameter_error_.empty()) {
+      NODELET_ERROR("auto_start refused: %s", parameter_error_.c_str());
+    } else if (auto_start) {
       armed_ = true;
       phase_ = GraspState::PHASE_WAITING_FOR_POINTS;
       hand_->setRigid(grasp_mode_ == GraspMode::kRigid);
@@ -269,23 +312,42 @@ FrankaHandOptions GraspControllerNodelet::handOptions(const Config& c) const {
   return o;
 }
 
+void GraspControllerNodelet::noteParameterError(const std::string& error) {
+  parameter_error_ += (parameter_error_.empty() ? "" : "; ") + error;
+  phase_ = GraspState::PHASE_FAULT;
+  last_status_ = "bad_parameters";
+  last_fault_ = parameter_error_ + " (fix them and restart; the controller will not arm)";
+  NODELET_ERROR("%s", last_fault_.c_str());
+}
+
 void GraspControllerNodelet::reconfigure(Config& config, std::uint32_t /*level*/) {
   std::lock_guard<std::mutex> lock(mutex_);
   LawParams params = lawFromConfig(config, grasp_mode_);
   if (d_min_override_ > 0.0) params.d_min = d_min_override_;
+  std::string problem = handOptionsError(handOptions(config));
+  if (!std::isfinite(config.watchdog_timeout) || !std::isfinite(config.min_confidence)) {
+    problem += std::string(problem.empty() ? "" : "; ") + "frames values must be finite";
+  }
   try {
     validateParams(params);
-    // A grasp's start width need not be the configured one.
-    LawParams running = params;
-    running.w_initial = clampWidth(params, grasp_initial_width_);
-    controller_.configure(configured_ ? running : params);
+    if (problem.empty()) {
+      // A grasp's start width need not be the configured one.
+      LawParams running = params;
+      running.w_initial = clampWidth(params, grasp_initial_width_);
+      controller_.configure(configured_ ? running : params);
+    }
   } catch (const std::invalid_argument& e) {
+    problem += (problem.empty() ? "" : "; ") + std::string(e.what());
+  }
+  if (!problem.empty()) {
     if (configured_) {
-      NODELET_ERROR("rejected reconfiguration: %s", e.what());
+      NODELET_ERROR("rejected reconfiguration: %s", problem.c_str());
       config = config_;  // report the values still in use
       return;
     }
-    NODELET_ERROR("rejected parameters: %s; using the paper defaults", e.what());
+    // Not the .cfg defaults instead: they leave the project's protections (max_squeeze, the
+    // windup margins) off. The node stays up, reports the fault and refuses to arm.
+    noteParameterError("rejected parameters: " + problem);
     config = Config::__getDefault__();
     params = lawFromConfig(config, grasp_mode_);
     controller_.configure(params);
@@ -342,7 +404,8 @@ void GraspControllerNodelet::pointsCallback(const visgrasp_msgs::TrackedPointsCo
     ++frames_;
     const ros::Time stamp = msg->header.stamp.isZero() ? ros::Time::now() : msg->header.stamp;
     if (!armed_) {
-      publishState(stamp, nullptr, "idle", "", 0);
+      publishState(stamp, nullptr, parameter_error_.empty() ? "idle" : last_status_,
+                   parameter_error_.empty() ? "" : last_fault_, 0);
     } else {
       if (controller_.hasInitial() && msg->epoch != epoch_) {
         // New track epoch: G0 is re-captured from this frame; the width carries over.
@@ -355,9 +418,22 @@ void GraspControllerNodelet::pointsCallback(const visgrasp_msgs::TrackedPointsCo
       out.error = fillPoints(*msg, &view);
       const std::optional<double> measured = hand_->measuredWidth();
       controller_.setMeasuredWidth(measured ? *measured : std::nan(""));
-      if (out.error == FrameError::kOk) out = controller_.process(stamp.toSec(), view);
-      const std::string status = frameErrorCode(out.error);
-      if (out.error == FrameError::kOk) {
+      if (out.error == FrameError::kOk && measured) out = controller_.process(stamp.toSec(), view);
+      const std::string status = out.error == FrameError::kOk && !measured
+                                     ? "gripper_state_stale"
+                                     : frameErrorCode(out.error);
+      if (out.error == FrameError::kOk && !measured) {
+        // The windup and re-open bounds need the fingers' width: no law step without it. The
+        // points were good (the watchdog watches those).
+        last_valid_ = ros::Time::now();
+        ++invalid_frames_;
+        phase_ = GraspState::PHASE_FAULT;
+        std::ostringstream fault;
+        fault << "no finger width on " << hand_joint_states_ << " for " << kMeasurementMaxAge
+              << " s; holding width";
+        last_fault_ = fault.str();
+        hand_->hold();
+      } else if (out.error == FrameError::kOk) {
         last_valid_ = ros::Time::now();
         watchdog_tripped_ = false;
         phase_ = out.converged ? GraspState::PHASE_CONVERGED : GraspState::PHASE_GRASPING;
@@ -370,12 +446,14 @@ void GraspControllerNodelet::pointsCallback(const visgrasp_msgs::TrackedPointsCo
         last_fault_ = std::string(frameErrorText(out.error)) + "; holding width";
       }
       last_status_ = status;
-      publishState(stamp, out.error == FrameError::kOk ? &out : nullptr, status, last_fault_,
-                   out.error == FrameError::kOk ? out.used_points : 0);
+      const bool stepped = out.error == FrameError::kOk && measured;
+      publishState(stamp, stepped ? &out : nullptr, status, last_fault_,
+                   stepped ? out.used_points : 0);
     }
+    // Under the lock, so that a stop or reset cannot come between the step and its command.
+    // Non-blocking: the client only stores the latest target.
+    if (command) hand_->command(*command);
   }
-  // Non-blocking: the client only stores the latest target.
-  if (command) hand_->command(*command);
   const double latency =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - receipt).count();
   std::lock_guard<std::mutex> lock(mutex_);
@@ -451,6 +529,14 @@ GraspMode GraspControllerNodelet::resolveMode(const visgrasp_msgs::StartGrasp::R
 
 bool GraspControllerNodelet::startService(visgrasp_msgs::StartGrasp::Request& req,
                                           visgrasp_msgs::StartGrasp::Response& res) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!parameter_error_.empty()) {
+      res.success = false;
+      res.message = "not armed: " + last_fault_;
+      return true;
+    }
+  }
   if (req.mode > visgrasp_msgs::StartGrasp::Request::MODE_RIGID) {
     res.success = false;
     res.message = "invalid mode " + std::to_string(req.mode);
@@ -509,8 +595,10 @@ bool GraspControllerNodelet::stopService(std_srvs::Trigger::Request&,
                                          std_srvs::Trigger::Response& res) {
   std::lock_guard<std::mutex> lock(mutex_);
   armed_ = false;
-  phase_ = GraspState::PHASE_IDLE;
-  last_status_ = "idle";
+  if (parameter_error_.empty()) {
+    phase_ = GraspState::PHASE_IDLE;
+    last_status_ = "idle";
+  }
   hand_->hold();
   res.success = true;
   res.message = "stopped; holding width " + std::to_string(controller_.width()) + " m";
@@ -521,9 +609,11 @@ bool GraspControllerNodelet::resetService(std_srvs::Trigger::Request&,
                                           std_srvs::Trigger::Response& res) {
   std::lock_guard<std::mutex> lock(mutex_);
   armed_ = false;
-  phase_ = GraspState::PHASE_IDLE;
-  last_status_ = "idle";
-  last_fault_.clear();
+  if (parameter_error_.empty()) {
+    phase_ = GraspState::PHASE_IDLE;
+    last_status_ = "idle";
+    last_fault_.clear();
+  }
   watchdog_tripped_ = false;
   controller_.reset(controller_.width());
   last_output_ = ControlOutput();

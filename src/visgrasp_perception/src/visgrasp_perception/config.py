@@ -101,6 +101,12 @@ def make_config(override: dict | None = None) -> dict:
     return validate(merge(DEFAULTS, override or {}))
 
 
+def make_node_config(params: dict, node_keys) -> dict:
+    """Pipeline config from a node's private parameters: node_keys are the node's own, every
+    other key must be a pipeline section (a misspelt one is an error, as in merge)."""
+    return make_config({k: v for k, v in (params or {}).items() if k not in node_keys})
+
+
 def load_config(path: str) -> dict:
     try:
         with open(path) as f:

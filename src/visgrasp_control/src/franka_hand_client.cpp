@@ -219,6 +219,7 @@ void FrankaHandClient::step() {
     grasp_width_.reset();
     grasp_retries_ = 0;
     have_sent_ = false;
+    contact_grasps_ = false;  // a move still running from before turns into no grasp
   }
 
   // actionlib is only ever called from this thread, and never under mutex_.
@@ -289,6 +290,7 @@ void FrankaHandClient::step() {
   if (have_sent_ && std::abs(*target - goal_width_) <= options.command_dead_band) return;
   if (cancelledSince(generation)) return;  // held or reset after the target was taken
   sendMove(*target, options);
+  contact_grasps_ = true;
 }
 
 void FrankaHandClient::checkRunningGoal(const FrankaHandOptions& options, bool rigid) {
@@ -304,7 +306,8 @@ void FrankaHandClient::checkRunningGoal(const FrankaHandOptions& options, bool r
   const actionlib::SimpleClientGoalState state = goal_ == Goal::kMove    ? move_.getState()
                                                  : goal_ == Goal::kGrasp ? grasp_.getState()
                                                                          : homing_.getState();
-  const bool contact_grasp = rigid && options.rigid_contact_grasp && goal_ == Goal::kMove;
+  const bool contact_grasp =
+      rigid && options.rigid_contact_grasp && goal_ == Goal::kMove && contact_grasps_;
   const std::optional<double> measured = measuredWidth();
   const bool above_target = measured && *measured > goal_width_ + options.contact_tolerance;
 

@@ -133,6 +133,7 @@ class FrankaHandClient {
   std::optional<double> grasp_request_;
   std::optional<double> grasp_width_;  // held object's width after contact
   int grasp_retries_ = 0;
+  bool contact_grasps_ = false;  // a contact may become a grasp: a move sent since the reset
 
   std::thread worker_;
 };

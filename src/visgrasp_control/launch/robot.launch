@@ -21,7 +21,7 @@
   <!-- Hand-eye calibration: camera_optical_frame in hand_frame, "x y z qx qy qz qw" (m). Empty:
        publish that transform yourself; without it object centring fails ("no camera model"). -->
   <arg name="camera_in_hand" default=""/>
-  <arg name="hand_frame" default="panda_hand"/>
+
   <!-- Arm and hand (franka_ros): equilibrium pose of franka_example_controllers'
        cartesian_impedance_example_controller, and the franka_gripper node's actions. -->
   <arg name="equilibrium_pose" default="/cartesian_impedance_example_controller/equilibrium_pose"/>
@@ -29,6 +29,7 @@
   <arg name="start_franka" default="false" doc="also start franka_ros (needs robot_ip)"/>
   <arg name="robot_ip" default="172.16.0.2"/>
   <arg name="arm_id" default="panda"/>
+  <arg name="hand_frame" default="$(arg arm_id)_hand"/>
   <!-- The impedance controller moves O_T_EE: Desk's end effector, 0.1034 m past panda_hand for
        the Franka Hand (franka_description's panda_hand_tcp). Set it to your Desk setting. -->
   <arg name="ee_offset" default="0.1034"/>

@@ -171,6 +171,7 @@ void FrankaHandClient::jointStatesCallback(const sensor_msgs::JointStateConstPtr
   if (fingers != 2 || !std::isfinite(width)) return;
   const ros::Time now = ros::Time::now();
   std::lock_guard<std::mutex> lock(mutex_);
+  if (!samples_.empty() && now < samples_.back().stamp) samples_.clear();  // the clock went back
   samples_.push_back({now, width});
   while (samples_.size() > kMaxSamples ||
          (samples_.size() > 1 && (now - samples_.front().stamp).toSec() > kSampleHistory)) {
@@ -205,14 +206,12 @@ void FrankaHandClient::step() {
   FrankaHandOptions options;
   bool rigid = false;
   bool reset = false;
-  std::uint64_t generation = 0;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     options = options_;
     rigid = rigid_;
     reset = reset_requested_;
     reset_requested_ = false;
-    generation = generation_;
   }
   if (reset) {
     grasp_request_.reset();
@@ -260,8 +259,10 @@ void FrankaHandClient::step() {
 
   std::optional<double> target;
   bool homing = false;
+  std::uint64_t generation = 0;
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    generation = generation_;
     target = pending_;
     pending_.reset();
     homing = homing_requested_;
@@ -278,6 +279,9 @@ void FrankaHandClient::step() {
     return;
   }
   if (!target) return;
+  // Held or reset after the target was taken: dropped (one that comes between this check and
+  // the send below still goes out; the hand runs one goal at a time and the next waits).
+  if (cancelledSince(generation)) return;
 
   if (rigid && grasp_width_) {
     // Holding a rigid object: closing further would only push into it.
@@ -288,7 +292,6 @@ void FrankaHandClient::step() {
     status_.contact = false;
   }
   if (have_sent_ && std::abs(*target - goal_width_) <= options.command_dead_band) return;
-  if (cancelledSince(generation)) return;  // held or reset after the target was taken
   sendMove(*target, options);
   contact_grasps_ = true;
 }
@@ -395,6 +398,8 @@ bool FrankaHandClient::stalledAbove(const FrankaHandOptions& options, double tar
   std::lock_guard<std::mutex> lock(mutex_);
   if (samples_.empty()) return false;
   const Sample& latest = samples_.back();
+  const double latest_age = (ros::Time::now() - latest.stamp).toSec();
+  if (latest_age < 0.0 || latest_age > kMeasurementMaxAge) return false;  // no news: no stall
   // Far above the target: stalled for contact_stall_time. Just above it, where the hand's move
   // tolerance may be smaller than contact_tolerance and the move stalls too: for the longer
   // contact_near_stall_time (a free move rests there only until its result comes).

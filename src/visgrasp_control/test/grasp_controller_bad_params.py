@@ -11,7 +11,7 @@ import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 
-from visgrasp_msgs.msg import GraspState, TrackedPoints
+from visgrasp_msgs.msg import GraspActionGoal, GraspState, MoveActionGoal, TrackedPoints
 from visgrasp_msgs.srv import StartGrasp, StartGraspRequest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -26,6 +26,9 @@ class BadParametersTest(unittest.TestCase):
         self.pub = rospy.Publisher("/perception/tracked_points", TrackedPoints, queue_size=50)
         rospy.Subscriber("/grasp_controller/state", GraspState, self.on_state, queue_size=100)
         rospy.Subscriber("/diagnostics", DiagnosticArray, self.on_diag, queue_size=10)
+        self.goals = []
+        for kind, msg_type in (("move", MoveActionGoal), ("grasp", GraspActionGoal)):
+            rospy.Subscriber(f"/franka_gripper/{kind}/goal", msg_type, self.goals.append)
         rospy.wait_for_service("/grasp_controller/start", 30.0)
         deadline = time.time() + 20
         while self.pub.get_num_connections() == 0 and time.time() < deadline:
@@ -48,6 +51,8 @@ class BadParametersTest(unittest.TestCase):
             "move_speed = nan",
             "converge_window = 1 outside [2, 10000]",
             "w_initial",
+            "rigid_contact_grasp is not true or false",
+            "contact_stall_band = -0.001 must be >= 0",
             "will not arm",
         ):
             self.assertIn(text, res.message)
@@ -65,6 +70,10 @@ class BadParametersTest(unittest.TestCase):
             self.assertEqual(state.status, "bad_parameters")
             self.assertIn("windup_margin", state.fault)
         self.assertEqual(len({s.commanded_width for s in states}), 1, "the width never moved")
+        self.assertEqual(self.goals, [], "no goal reached the (simulated) hand")
+        # The given values stay on the parameter server: a restart finds them bad again.
+        self.assertEqual(rospy.get_param("/grasp_controller/windup_margin"), "3e-3")
+        self.assertEqual(rospy.get_param("/grasp_controller/w_initial"), 0.03)
 
         deadline = time.time() + 5
         while time.time() < deadline:

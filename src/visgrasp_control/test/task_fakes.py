@@ -53,6 +53,7 @@ class FakeWorld:
         self.converge_after = 20  # frames of GRASPING before CONVERGED; None = never
         self.fault_after: int | None = None
         self.lose_points_after: int | None = None
+        self.gripper_stale_frames = range(0)  # frames without the hand's finger width
         self.lose_points_grasps = math.inf  # both losses above: in this many grasps (starts)
         self.bad_frames: set[int] = set()  # frames reported as FAULT too_few_points
         self.slip_after_z: float | None = None  # s_f drops once the hand is this high ...
@@ -237,6 +238,9 @@ class FakeWorld:
                 phase, valid, status, fault = PHASE_FAULT, 1, "too_few_points", "fewer than 3"
             if self.fault_after is not None and self.frames >= self.fault_after:
                 phase, status, fault = PHASE_FAULT, "law_error", "law diverged"
+            if self.frames in self.gripper_stale_frames:
+                phase, valid, status = PHASE_FAULT, 0, "gripper_state_stale"
+                fault = "no finger width on /franka_gripper/joint_states for 1 s; holding width"
             if phase == PHASE_GRASPING:
                 grasp = len(self.narrowest_per_grasp) - 1
                 per_grasp = self.closed_width_per_grasp

@@ -293,6 +293,21 @@ def test_controller_fault_releases(tmp_path):
     assert world.gripper_calls[-1][0] == pytest.approx(0.08)
 
 
+def test_a_short_gap_in_the_hands_state_is_waited_out_a_long_one_is_a_fault(tmp_path):
+    world = FakeWorld()
+    world.gripper_stale_frames = range(5, 15)  # 1/3 s: the controller held its width
+    task, _ = make_task(world, tmp_path)
+    result = task.run(Goal("lettuce"))
+    assert result.success, result.reason
+    world = FakeWorld()
+    world.converge_after = None
+    world.gripper_stale_frames = range(5, 10_000)
+    task, _ = make_task(world, tmp_path)
+    result = task.run(Goal("lettuce"))
+    assert result.reason.startswith("controller_fault") and "no finger width" in result.reason
+    assert world.gripper_calls[-1][0] == pytest.approx(0.08)
+
+
 def test_tracks_lost(tmp_path):
     world = FakeWorld()
     world.converge_after = None

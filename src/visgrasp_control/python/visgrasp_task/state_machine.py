@@ -56,6 +56,10 @@ TRACKING_STATUSES = {
     "watchdog_timeout",
 }
 
+# The controller holds its width while the hand's finger width is unknown (joint_states missing
+# or old); a run of these longer than timeouts.state_stale ends the goal as a controller fault.
+GRIPPER_STATE_STALE = "gripper_state_stale"
+
 # Result reasons (prefixes; details follow after ": ").
 R_OK = "ok"
 R_BAD_GOAL = "invalid_goal"
@@ -413,6 +417,7 @@ class GraspMonitor:
         self.last_seq = start_seq
         self.last_new_state_time = self.start_time
         self.points_ok_since = self.start_time
+        self.gripper_stale_since: float | None = None
         self.converged_count = 0
         self.slip = SlipStreak(config.slip.frames)
         # Set by the task in deformable mode once the slow lift has risen min_converge_lift with
@@ -446,6 +451,15 @@ class GraspMonitor:
             raise TaskFailure(R_STATE_TIMEOUT, f"no controller state for {limit:.1f} s")
         if not fresh:
             return False
+        if state.status == GRIPPER_STATE_STALE:
+            if self.gripper_stale_since is None:
+                self.gripper_stale_since = now
+            if now - self.gripper_stale_since > timeouts.state_stale:
+                raise TaskFailure(
+                    R_FAULT, f"{state.fault} ({now - self.gripper_stale_since:.1f} s)"
+                )
+            return True
+        self.gripper_stale_since = None
         tracking_problem = state.status in TRACKING_STATUSES
         if state.phase == PHASE_FAULT and not tracking_problem:
             raise TaskFailure(R_FAULT, state.fault or state.status or "fault")

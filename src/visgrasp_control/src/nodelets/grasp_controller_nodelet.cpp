@@ -18,6 +18,7 @@
 #include <pluginlib/class_list_macros.hpp>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "visgrasp_control/franka_hand_client.h"
@@ -122,6 +123,39 @@ std::string serverParamProblems(const ros::NodeHandle& pnh) {
     if (!(std::isfinite(number) && number >= min && number <= max)) {
       out << (out.tellp() > 0 ? "; " : "") << description->name << " = " << number << " outside ["
           << min << ", " << max << "]";
+    }
+  }
+  return out.str();
+}
+
+// The node's own parameters (not in the .cfg) of the wrong type, which ros::param would
+// silently replace by the default.
+std::string nodeParamTypeProblems(const ros::NodeHandle& pnh) {
+  using Type = XmlRpc::XmlRpcValue::Type;
+  const std::vector<std::pair<const char*, Type>> expected = {
+      {"mode", Type::TypeString},
+      {"use_3d", Type::TypeBoolean},
+      {"stiffness_service", Type::TypeString},
+      {"stiffness_wait", Type::TypeDouble},
+      {"rigid_contact_grasp", Type::TypeBoolean},
+      {"contact_stall_band", Type::TypeDouble},
+      {"contact_min_goal_age", Type::TypeDouble},
+      {"gripper_ns", Type::TypeString},
+      {"tracked_points_topic", Type::TypeString},
+      {"auto_start", Type::TypeBoolean},
+      {"points_queue_size", Type::TypeInt},
+  };
+  std::ostringstream out;
+  for (const auto& [name, type] : expected) {
+    XmlRpc::XmlRpcValue value;
+    if (!pnh.getParam(name, value)) continue;
+    const bool number_as_int = type == Type::TypeDouble && value.getType() == Type::TypeInt;
+    if (value.getType() != type && !number_as_int) {
+      const char* wanted = type == Type::TypeString    ? "a string"
+                           : type == Type::TypeBoolean ? "true or false"
+                           : type == Type::TypeInt     ? "an integer"
+                                                       : "a number";
+      out << (out.tellp() > 0 ? "; " : "") << name << " is not " << wanted;
     }
   }
   return out.str();
@@ -249,19 +283,40 @@ void GraspControllerNodelet::onInit() {
   // loop owns the single-threaded one, so neither a slow service nor the hand can stall it.
   ros::NodeHandle mt_nh = getMTNodeHandle();
   ros::NodeHandle mt_pnh = getMTPrivateNodeHandle();
+  std::string problems = serverParamProblems(pnh_);
+  const std::string type_problems = nodeParamTypeProblems(pnh_);
+  const std::string hand_problems = handOptionsError(base_hand_options_);
+  for (const std::string* more : {&type_problems, &hand_problems}) {
+    if (!more->empty()) problems += (problems.empty() ? "" : "; ") + *more;
+  }
+  if (!hand_problems.empty()) base_hand_options_ = FrankaHandOptions();
   hand_ =
       std::make_unique<FrankaHandClient>(ros::NodeHandle(mt_nh, gripper_ns), base_hand_options_);
   hand_joint_states_ = ros::NodeHandle(nh_, gripper_ns).resolveName("joint_states");
 
   state_pub_ = pnh_.advertise<GraspState>("state", 10);
-  const std::string server_problems = serverParamProblems(pnh_);
-  if (!server_problems.empty()) {
+  if (!problems.empty()) {
     std::lock_guard<std::mutex> lock(mutex_);
-    noteParameterError("bad parameters: " + server_problems);
+    noteParameterError("bad parameters: " + problems);
+  }
+  // dynamic_reconfigure writes back what it read (defaults for values of the wrong type,
+  // clamped ones): put the given values back, so that a restart finds them bad again.
+  std::vector<std::pair<std::string, XmlRpc::XmlRpcValue>> given;
+  for (const auto& description : Config::__getParamDescriptions__()) {
+    XmlRpc::XmlRpcValue value;
+    if (pnh_.getParam(description->name, value)) given.emplace_back(description->name, value);
   }
   reconfigure_server_ = std::make_unique<dynamic_reconfigure::Server<Config>>(pnh_);
   reconfigure_server_->setCallback(
       [this](Config& config, std::uint32_t level) { reconfigure(config, level); });
+  bool rejected = false;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    rejected = !parameter_error_.empty();
+  }
+  if (rejected) {
+    for (const auto& [name, value] : given) pnh_.setParam(name, value);
+  }
 
   updater_ = std::make_unique<diagnostic_updater::Updater>(nh_, pnh_, getName());
   updater_->setHardwareID("franka_hand");

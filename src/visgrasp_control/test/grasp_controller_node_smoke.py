@@ -5,16 +5,14 @@ import os
 import sys
 import threading
 import time
-import unittest
 
 import dynamic_reconfigure.client
 import rospy
 import rostest
-from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-from visgrasp_msgs.msg import GraspState, TrackedPoints
+from visgrasp_msgs.msg import GraspState
 from visgrasp_msgs.srv import (
     EstimateStiffness,
     EstimateStiffnessResponse,
@@ -24,38 +22,12 @@ from visgrasp_msgs.srv import (
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import points_player as pp  # noqa: E402
+from controller_test_case import ControllerNodeTestCase  # noqa: E402
 
 
-class NodeSmokeTest(unittest.TestCase):
-    def setUp(self):
-        rospy.init_node("grasp_controller_node_smoke", anonymous=True)
-        self.lock = threading.Lock()
-        self.states, self.diagnostics = [], []
-        self.pub = rospy.Publisher("/perception/tracked_points", TrackedPoints, queue_size=50)
-        rospy.Subscriber("/grasp_controller/state", GraspState, self.on_state, queue_size=100)
-        rospy.Subscriber("/diagnostics", DiagnosticArray, self.on_diag, queue_size=10)
-        for name in ("start", "stop", "reset", "set_parameters"):
-            rospy.wait_for_service("/grasp_controller/" + name, 30.0)
-        deadline = time.time() + 20
-        while self.pub.get_num_connections() == 0 and time.time() < deadline:
-            time.sleep(0.05)
-
-    def on_state(self, msg):
-        with self.lock:
-            self.states.append(msg)
-
-    def on_diag(self, msg):
-        with self.lock:
-            self.diagnostics.extend(s for s in msg.status if "grasp_controller" in s.name)
-
-    def play(self, frames):
-        rate = rospy.Rate(30)
-        for points in frames:
-            self.pub.publish(pp.to_msg(points, 3, rospy.Time.now()))
-            rate.sleep()
-        time.sleep(0.3)
-        with self.lock:
-            return list(self.states)
+class NodeSmokeTest(ControllerNodeTestCase):
+    NODE_NAME = "grasp_controller_node_smoke"
+    SERVICES = ("start", "stop", "reset", "set_parameters")
 
     def publish_fingers(self, stop):
         """Finger joint_states of a hand that follows the commanded width at once (its actions
@@ -115,14 +87,7 @@ class NodeSmokeTest(unittest.TestCase):
             del self.states[:]
         states = self.play([g0] * 3)
         self.assertTrue(all(s.phase == GraspState.PHASE_IDLE for s in states))
-        deadline = time.time() + 3
-        while time.time() < deadline:
-            with self.lock:
-                if self.diagnostics:
-                    break
-            time.sleep(0.1)
-        with self.lock:
-            keys = {kv.key for kv in self.diagnostics[-1].values}
+        keys = {kv.key for kv in self.wait_for_diagnostics(3.0)[-1].values}
         self.assertTrue({"latency_p50_us", "latency_p99_us", "gripper_connected"} <= keys)
 
         # Mode from StiffNET: absent -> the `mode` parameter; present -> its answer.

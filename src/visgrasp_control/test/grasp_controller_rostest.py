@@ -311,6 +311,30 @@ class GraspControllerTest(unittest.TestCase):
         t_move = next(r for r, g in moves if abs(g.width - target) < 1e-9)
         self.assertLess(t_grasp - t_move, 3.5, "grasp came soon, not after the stalled move")
 
+    def test_3c_a_reset_during_a_closing_move_leaves_no_grasp_behind(self):
+        # Reset while a rigid-mode move into the object runs: its stall, seen after the reset,
+        # must not turn into a contact grasp (the task opens the hand right after a reset).
+        object_width = 0.05
+        self.arm(StartGraspRequest.MODE_RIGID, 0.08, object_width)
+        g0 = pp.grid(4)
+        self.play([g0])
+        deadline = time.time() + 10.0
+        while time.time() < deadline:
+            self.play([pp.receding(g0, self.p["sf_min"])] * 3)  # commands w_min
+            with self.lock:
+                if any(g.width < object_width - 0.005 for _, g in self.moves):
+                    break
+        self.assertTrue(self.reset_srv().success)
+        t_reset = time.time()
+        with self.lock:
+            self.assertTrue(self.moves and not self.grasps, "a move into the object, no grasp yet")
+        time.sleep(7.0)  # the sim's blocked move stalls until its 5 s timeout
+        with self.lock:
+            grasps = list(self.grasps)
+            later_moves = [g for r, g in self.moves if r > t_reset]
+        self.assertEqual(grasps, [], "no contact grasp after the reset")
+        self.assertEqual(later_moves, [], "no move after the reset")
+
     def test_4_aborted_and_timed_out_goals_are_reported(self):
         self.arm(StartGraspRequest.MODE_DEFORMABLE, 0.08, 0.0)
         rospy.set_param(GRIPPER + "/abort_moves", True)

@@ -166,6 +166,17 @@ def test_the_placed_columns_compare_only_the_trials_that_were_placed(
     assert "| 1.71x | 0.360 | n/a (fixed_width placed none) |" in markdown
 
 
+def test_rigid_objects_squeezed_by_no_method_get_no_ratio(grasp_benchmark, monkeypatch, tmp_path):
+    rows = [
+        trial_row("fixed_width", "can", 0, compression=0.0),
+        trial_row("force", "can", 0, compression=0.0),
+    ]
+    out = tmp_path / "merged"
+    assert merge(grasp_benchmark, monkeypatch, out, [write_run(tmp_path / "run", rows)]) == 0
+    markdown = (out / "grasp_benchmark.md").read_text()
+    assert "| n/a | 0.000 | n/a |" in markdown  # no division by the baseline's zero
+
+
 def test_a_merge_refuses_a_trial_two_runs_both_hold(grasp_benchmark, monkeypatch, tmp_path, capsys):
     first = write_run(tmp_path / "first", [trial_row("visual", "can", 3)])
     second = write_run(tmp_path / "second", [trial_row("visual", "can", 3)])

@@ -336,7 +336,7 @@ def table(rows: list[dict], methods: list[str], objects: list[str]) -> tuple[str
         placed_ratio = "n/a"
         if base and base["placed_mean_compression"] is None:
             placed_ratio = "n/a (fixed_width placed none)"
-        elif base and s["placed_mean_compression"] is not None:
+        elif base and base["placed_mean_compression"] and s["placed_mean_compression"] is not None:
             placed_ratio = f"{s['placed_mean_compression'] / base['placed_mean_compression']:.2f}x"
         fmt = lambda v, f: "n/a" if v is None else f.format(v)  # noqa: E731
         lines.append(

@@ -132,21 +132,24 @@ void FrankaHandClient::requestHoming() {
   wake_.notify_one();
 }
 
+bool FrankaHandClient::measurementFresh() const {
+  if (samples_.empty()) return false;
+  // A clock that went back (a simulator reset) makes the sample stale too.
+  const double age = (ros::Time::now() - samples_.back().stamp).toSec();
+  return age >= 0.0 && age <= kMeasurementMaxAge;
+}
+
 HandStatus FrankaHandClient::status() const {
   std::lock_guard<std::mutex> lock(mutex_);
   HandStatus status = status_;
-  if (status.has_measurement) {
-    // A clock that went back (a simulator reset) makes the sample stale too.
-    const double age = (ros::Time::now() - measured_at_).toSec();
-    status.has_measurement = age >= 0.0 && age <= kMeasurementMaxAge;
-  }
+  status.has_measurement = measurementFresh();
   return status;
 }
 
 std::optional<double> FrankaHandClient::measuredWidth() const {
-  const HandStatus current = status();
-  if (!current.has_measurement) return std::nullopt;
-  return current.measured_width;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!measurementFresh()) return std::nullopt;
+  return status_.measured_width;
 }
 
 bool FrankaHandClient::cancelledSince(std::uint64_t generation) const {
@@ -179,7 +182,6 @@ void FrankaHandClient::jointStatesCallback(const sensor_msgs::JointStateConstPtr
   }
   status_.has_measurement = true;
   status_.measured_width = width;
-  measured_at_ = now;
 }
 
 void FrankaHandClient::workerLoop() {
@@ -396,10 +398,8 @@ void FrankaHandClient::checkRunningGoal(const FrankaHandOptions& options, bool r
 bool FrankaHandClient::stalledAbove(const FrankaHandOptions& options, double target,
                                     double* contact_width) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (samples_.empty()) return false;
+  if (!measurementFresh()) return false;  // no news: no stall
   const Sample& latest = samples_.back();
-  const double latest_age = (ros::Time::now() - latest.stamp).toSec();
-  if (latest_age < 0.0 || latest_age > kMeasurementMaxAge) return false;  // no news: no stall
   // Far above the target: stalled for contact_stall_time. Just above it, where the hand's move
   // tolerance may be smaller than contact_tolerance and the move stalls too: for the longer
   // contact_near_stall_time (a free move rests there only until its result comes).

@@ -103,6 +103,8 @@ class FrankaHandClient {
   void setFault(const std::string& fault);
   // True when hold() or resetGrasp() came after `generation` was read: nothing may be sent.
   bool cancelledSince(std::uint64_t generation) const;
+  // The newest joint_states sample is at most kMeasurementMaxAge old (mutex_ held).
+  bool measurementFresh() const;
 
   ros::NodeHandle nh_;
   actionlib::SimpleActionClient<visgrasp_msgs::MoveAction> move_;
@@ -120,7 +122,6 @@ class FrankaHandClient {
   bool homing_requested_ = false;
   bool reset_requested_ = false;
   std::uint64_t generation_ = 0;  // counts hold() and resetGrasp() calls
-  ros::Time measured_at_;
   std::deque<Sample> samples_;
   HandStatus status_;
   bool running_ = true;

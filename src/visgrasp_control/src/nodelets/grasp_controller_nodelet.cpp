@@ -97,15 +97,32 @@ LawParams lawFromConfig(const Config& c, GraspMode mode) {
   return p;
 }
 
-// Values on the parameter server that dynamic_reconfigure would silently replace: of the wrong
-// type (it keeps the .cfg default), not finite or outside the .cfg range (it clamps).
-std::string serverParamProblems(const ros::NodeHandle& pnh) {
+using ParamValues =
+    std::vector<std::pair<Config::AbstractParamDescriptionConstPtr, XmlRpc::XmlRpcValue>>;
+
+// "a; b": problem texts joined, empty ones left out.
+void appendProblem(std::string* problems, const std::string& more) {
+  if (more.empty()) return;
+  *problems += (problems->empty() ? "" : "; ") + more;
+}
+
+// The .cfg's parameters that the parameter server holds (absent ones get the .cfg default).
+ParamValues describedServerParams(const ros::NodeHandle& pnh) {
+  ParamValues given;
+  for (const auto& description : Config::__getParamDescriptions__()) {
+    XmlRpc::XmlRpcValue value;
+    if (pnh.getParam(description->name, value)) given.emplace_back(description, value);
+  }
+  return given;
+}
+
+// Given values that dynamic_reconfigure would silently replace: of the wrong type (it keeps the
+// .cfg default), not finite or outside the .cfg range (it clamps).
+std::string serverParamProblems(const ParamValues& given) {
   const Config& lowest = Config::__getMin__();
   const Config& highest = Config::__getMax__();
   std::ostringstream out;
-  for (const auto& description : Config::__getParamDescriptions__()) {
-    XmlRpc::XmlRpcValue value;
-    if (!pnh.getParam(description->name, value)) continue;  // absent: the .cfg default
+  for (auto [description, value] : given) {
     const bool is_int = value.getType() == XmlRpc::XmlRpcValue::TypeInt;
     const bool is_double = value.getType() == XmlRpc::XmlRpcValue::TypeDouble;
     const bool wants_int = description->type == "int";
@@ -283,12 +300,11 @@ void GraspControllerNodelet::onInit() {
   // loop owns the single-threaded one, so neither a slow service nor the hand can stall it.
   ros::NodeHandle mt_nh = getMTNodeHandle();
   ros::NodeHandle mt_pnh = getMTPrivateNodeHandle();
-  std::string problems = serverParamProblems(pnh_);
-  const std::string type_problems = nodeParamTypeProblems(pnh_);
+  const ParamValues given = describedServerParams(pnh_);
+  std::string problems = serverParamProblems(given);
+  appendProblem(&problems, nodeParamTypeProblems(pnh_));
   const std::string hand_problems = handOptionsError(base_hand_options_);
-  for (const std::string* more : {&type_problems, &hand_problems}) {
-    if (!more->empty()) problems += (problems.empty() ? "" : "; ") + *more;
-  }
+  appendProblem(&problems, hand_problems);
   if (!hand_problems.empty()) base_hand_options_ = FrankaHandOptions();
   hand_ =
       std::make_unique<FrankaHandClient>(ros::NodeHandle(mt_nh, gripper_ns), base_hand_options_);
@@ -300,12 +316,7 @@ void GraspControllerNodelet::onInit() {
     noteParameterError("bad parameters: " + problems);
   }
   // dynamic_reconfigure writes back what it read (defaults for values of the wrong type,
-  // clamped ones): put the given values back, so that a restart finds them bad again.
-  std::vector<std::pair<std::string, XmlRpc::XmlRpcValue>> given;
-  for (const auto& description : Config::__getParamDescriptions__()) {
-    XmlRpc::XmlRpcValue value;
-    if (pnh_.getParam(description->name, value)) given.emplace_back(description->name, value);
-  }
+  // clamped ones): the given values go back after a rejected start, so a restart finds them.
   reconfigure_server_ = std::make_unique<dynamic_reconfigure::Server<Config>>(pnh_);
   reconfigure_server_->setCallback(
       [this](Config& config, std::uint32_t level) { reconfigure(config, level); });
@@ -315,7 +326,7 @@ void GraspControllerNodelet::onInit() {
     rejected = !parameter_error_.empty();
   }
   if (rejected) {
-    for (const auto& [name, value] : given) pnh_.setParam(name, value);
+    for (const auto& [description, value] : given) pnh_.setParam(description->name, value);
   }
 
   updater_ = std::make_unique<diagnostic_updater::Updater>(nh_, pnh_, getName());
@@ -368,7 +379,7 @@ FrankaHandOptions GraspControllerNodelet::handOptions(const Config& c) const {
 }
 
 void GraspControllerNodelet::noteParameterError(const std::string& error) {
-  parameter_error_ += (parameter_error_.empty() ? "" : "; ") + error;
+  appendProblem(&parameter_error_, error);
   phase_ = GraspState::PHASE_FAULT;
   last_status_ = "bad_parameters";
   last_fault_ = parameter_error_ + " (fix them and restart; the controller will not arm)";
@@ -381,7 +392,7 @@ void GraspControllerNodelet::reconfigure(Config& config, std::uint32_t /*level*/
   if (d_min_override_ > 0.0) params.d_min = d_min_override_;
   std::string problem = handOptionsError(handOptions(config));
   if (!std::isfinite(config.watchdog_timeout) || !std::isfinite(config.min_confidence)) {
-    problem += std::string(problem.empty() ? "" : "; ") + "frames values must be finite";
+    appendProblem(&problem, "frames values must be finite");
   }
   try {
     validateParams(params);
@@ -392,7 +403,7 @@ void GraspControllerNodelet::reconfigure(Config& config, std::uint32_t /*level*/
       controller_.configure(configured_ ? running : params);
     }
   } catch (const std::invalid_argument& e) {
-    problem += (problem.empty() ? "" : "; ") + std::string(e.what());
+    appendProblem(&problem, e.what());
   }
   if (!problem.empty()) {
     if (configured_) {
@@ -473,11 +484,12 @@ void GraspControllerNodelet::pointsCallback(const visgrasp_msgs::TrackedPointsCo
       out.error = fillPoints(*msg, &view);
       const std::optional<double> measured = hand_->measuredWidth();
       controller_.setMeasuredWidth(measured ? *measured : std::nan(""));
-      if (out.error == FrameError::kOk && measured) out = controller_.process(stamp.toSec(), view);
-      const std::string status = out.error == FrameError::kOk && !measured
-                                     ? "gripper_state_stale"
-                                     : frameErrorCode(out.error);
-      if (out.error == FrameError::kOk && !measured) {
+      // Good points but no fresh finger width: no law step either.
+      const bool hand_stale = out.error == FrameError::kOk && !measured;
+      if (out.error == FrameError::kOk && !hand_stale)
+        out = controller_.process(stamp.toSec(), view);
+      const std::string status = hand_stale ? "gripper_state_stale" : frameErrorCode(out.error);
+      if (hand_stale) {
         // The windup and re-open bounds need the fingers' width: no law step without it. The
         // points were good (the watchdog watches those).
         last_valid_ = ros::Time::now();
@@ -501,7 +513,7 @@ void GraspControllerNodelet::pointsCallback(const visgrasp_msgs::TrackedPointsCo
         last_fault_ = std::string(frameErrorText(out.error)) + "; holding width";
       }
       last_status_ = status;
-      const bool stepped = out.error == FrameError::kOk && measured;
+      const bool stepped = out.error == FrameError::kOk && !hand_stale;
       publishState(stamp, stepped ? &out : nullptr, status, last_fault_,
                    stepped ? out.used_points : 0);
     }

@@ -29,9 +29,9 @@ catkin_package(
 include_directories(include ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIRS})
 
 # ROS-free core: Procrustes, width laws, D_min calibration, replay (one source of truth for the
-# nodelet, the replay tool and the benchmarks).
+# nodelet, the replay tool and the benchmarks), the Franka Hand client's rules.
 add_library(visgrasp_control_core
-  src/procrustes.cpp src/width_controller.cpp src/replay.cpp)
+  src/procrustes.cpp src/width_controller.cpp src/replay.cpp src/franka_hand_rules.cpp)
 target_link_libraries(visgrasp_control_core yaml-cpp nlohmann_json::nlohmann_json)
 # GCC 12 false positive inside Eigen's fixed-size JacobiSVD.
 set_source_files_properties(src/procrustes.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
@@ -39,7 +39,7 @@ set_source_files_properties(src/procrustes.cpp PROPERTIES COMPILE_OPTIONS -Wno-m
 # Non-blocking Franka Hand client (roscpp + actionlib).
 add_library(visgrasp_control_hand src/franka_hand_client.cpp)
 add_dependencies(visgrasp_control_hand ${catkin_EXPORTED_TARGETS})
-target_link_libraries(visgrasp_control_hand ${catkin_LIBRARIES})
+target_link_libraries(visgrasp_control_hand visgrasp_control_core ${catkin_LIBRARIES})
 
 add_library(visgrasp_control_nodelets src/nodelets/grasp_controller_nodelet.cpp)
 add_dependencies(visgrasp_control_nodelets ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
@@ -81,6 +81,8 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_procrustes visgrasp_control_core gtest_main)
   catkin_add_gtest(test_width_controller test/test_width_controller.cpp)
   target_link_libraries(test_width_controller visgrasp_control_core gtest_main)
+  catkin_add_gtest(test_franka_hand_rules test/test_franka_hand_rules.cpp)
+  target_link_libraries(test_franka_hand_rules visgrasp_control_core gtest_main)
   file(GLOB rostests CONFIGURE_DEPENDS test/*.test)
   foreach(t ${rostests})
     add_rostest(${t})

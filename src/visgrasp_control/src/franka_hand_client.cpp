@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -14,8 +13,7 @@ namespace {
 constexpr double kSampleHistory = 3.0;  // [s] joint_states kept for the stall test
 constexpr std::size_t kMaxSamples = 512;
 constexpr auto kWorkerPeriod = std::chrono::milliseconds(10);
-constexpr double kMotionSettle = 0.15;  // [s] joint_states this soon after a goal are ignored
-constexpr double kStopWait = 1.0;       // [s] longest wait for the stop before a contact grasp
+constexpr double kStopWait = 1.0;  // [s] longest wait for the stop before a contact grasp
 constexpr int kMaxGraspRetries = 3;
 
 std::string describe(const actionlib::SimpleClientGoalState& state) {
@@ -23,42 +21,7 @@ std::string describe(const actionlib::SimpleClientGoalState& state) {
   return text.empty() ? state.toString() : state.toString() + " (" + text + ")";
 }
 
-// Width clamped into the hand's stroke and the configured range; nothing when not finite.
-std::optional<double> safeWidth(double width, const FrankaHandOptions& options) {
-  if (!std::isfinite(width)) return std::nullopt;
-  const double lo = std::max(0.0, options.w_min);
-  const double hi = std::min(kFrankaHandMaxWidth, options.w_max);
-  return std::min(std::max(width, lo), hi);
-}
-
 }  // namespace
-
-std::string handOptionsError(const FrankaHandOptions& o) {
-  std::ostringstream out;
-  const auto check = [&out](const char* name, double value, bool ok, const char* expected) {
-    if (!(std::isfinite(value) && ok))
-      out << (out.tellp() > 0 ? "; " : "") << name << " = " << value << " " << expected;
-  };
-  check("w_min", o.w_min, o.w_min >= 0.0 && o.w_min < o.w_max, "must be in [0, w_max)");
-  check("w_max", o.w_max, o.w_max > 0.0 && o.w_max <= kFrankaHandMaxWidth,
-        "must be in (0, 0.08] m (the Franka Hand's stroke)");
-  check("move_speed", o.move_speed, o.move_speed > 0.0, "must be > 0");
-  check("grasp_speed", o.grasp_speed, o.grasp_speed > 0.0, "must be > 0");
-  check("grasp_force", o.grasp_force, o.grasp_force >= 0.0 && o.grasp_force <= kFrankaHandMaxForce,
-        "must be in [0, 140] N");
-  check("goal_timeout", o.goal_timeout, o.goal_timeout > 0.0, "must be > 0");
-  check("command_dead_band", o.command_dead_band, o.command_dead_band >= 0.0, "must be >= 0");
-  check("epsilon_inner", o.epsilon_inner, o.epsilon_inner >= 0.0, "must be >= 0");
-  check("epsilon_outer", o.epsilon_outer, o.epsilon_outer >= 0.0, "must be >= 0");
-  check("contact_tolerance", o.contact_tolerance, o.contact_tolerance >= 0.0, "must be >= 0");
-  check("contact_stall_time", o.contact_stall_time, o.contact_stall_time >= 0.0, "must be >= 0");
-  check("contact_stall_band", o.contact_stall_band, o.contact_stall_band >= 0.0, "must be >= 0");
-  check("contact_near_stall_time", o.contact_near_stall_time, o.contact_near_stall_time >= 0.0,
-        "must be >= 0");
-  check("contact_min_goal_age", o.contact_min_goal_age, o.contact_min_goal_age >= 0.0,
-        "must be >= 0");
-  return out.str();
-}
 
 FrankaHandClient::FrankaHandClient(const ros::NodeHandle& nh, const FrankaHandOptions& options)
     : nh_(nh),
@@ -104,7 +67,7 @@ bool FrankaHandClient::command(double width) {
   if (!std::isfinite(width)) return false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    pending_ = safeWidth(width, options_);
+    pending_ = safeHandWidth(width, options_);
   }
   wake_.notify_one();
   return true;
@@ -133,10 +96,8 @@ void FrankaHandClient::requestHoming() {
 }
 
 bool FrankaHandClient::measurementFresh() const {
-  if (samples_.empty()) return false;
-  // A clock that went back (a simulator reset) makes the sample stale too.
-  const double age = (ros::Time::now() - samples_.back().stamp).toSec();
-  return age >= 0.0 && age <= kMeasurementMaxAge;
+  return !samples_.empty() &&
+         visgrasp_control::measurementFresh(samples_.back().stamp, ros::Time::now().toSec());
 }
 
 HandStatus FrankaHandClient::status() const {
@@ -172,12 +133,12 @@ void FrankaHandClient::jointStatesCallback(const sensor_msgs::JointStateConstPtr
     }
   }
   if (fingers != 2 || !std::isfinite(width)) return;
-  const ros::Time now = ros::Time::now();
+  const double now = ros::Time::now().toSec();
   std::lock_guard<std::mutex> lock(mutex_);
   if (!samples_.empty() && now < samples_.back().stamp) samples_.clear();  // the clock went back
   samples_.push_back({now, width});
   while (samples_.size() > kMaxSamples ||
-         (samples_.size() > 1 && (now - samples_.front().stamp).toSec() > kSampleHistory)) {
+         (samples_.size() > 1 && now - samples_.front().stamp > kSampleHistory)) {
     samples_.pop_front();
   }
   status_.has_measurement = true;
@@ -379,8 +340,9 @@ void FrankaHandClient::checkRunningGoal(const FrankaHandOptions& options, bool r
     return;
   }
 
-  double contact_width = 0.0;
-  if (contact_grasp && stalledAbove(options, goal_width_, &contact_width)) {
+  const std::optional<double> contact_width =
+      contact_grasp ? stalledAbove(options, goal_width_) : std::nullopt;
+  if (contact_width) {
     // The fingers stopped short of the target on a rigid object: stop, then grasp it.
     move_.cancelGoal();
     goal_ = Goal::kNone;
@@ -391,53 +353,19 @@ void FrankaHandClient::checkRunningGoal(const FrankaHandOptions& options, bool r
     }
     std::lock_guard<std::mutex> lock(mutex_);
     status_.contact = true;
-    grasp_request_ = contact_width;
+    grasp_request_ = *contact_width;
   }
 }
 
-bool FrankaHandClient::stalledAbove(const FrankaHandOptions& options, double target,
-                                    double* contact_width) {
+std::optional<double> FrankaHandClient::stalledAbove(const FrankaHandOptions& options,
+                                                     double target) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (!measurementFresh()) return false;  // no news: no stall
-  const Sample& latest = samples_.back();
-  // Far above the target: stalled for contact_stall_time. Just above it, where the hand's move
-  // tolerance may be smaller than contact_tolerance and the move stalls too: for the longer
-  // contact_near_stall_time (a free move rests there only until its result comes).
-  const double gap = latest.width - target;
-  double stall_time = options.contact_stall_time;
-  if (gap <= options.contact_tolerance) {
-    if (options.contact_near_stall_time <= 0.0 || gap <= 2.0 * options.contact_stall_band) {
-      return false;
-    }
-    stall_time = std::max(stall_time, options.contact_near_stall_time);
-  }
-  if ((latest.stamp - goal_sent_).toSec() < stall_time) return false;
-  const ros::Time window_start = latest.stamp - ros::Duration(stall_time);
-  double lo = std::numeric_limits<double>::infinity();
-  double hi = -lo;
-  int count = 0;
-  for (auto it = samples_.rbegin(); it != samples_.rend() && it->stamp >= window_start; ++it) {
-    lo = std::min(lo, it->width);
-    hi = std::max(hi, it->width);
-    ++count;
-  }
-  if (count < 2 || hi - lo > options.contact_stall_band) return false;
-  // Motion towards the target seen after the goal started (samples right after sending may
-  // still show the previous goal's motion, and the hand may wait before it moves).
-  const ros::Time moving_from = goal_sent_ + ros::Duration(kMotionSettle);
-  double widest_since = -std::numeric_limits<double>::infinity();
-  for (const Sample& sample : samples_) {
-    if (sample.stamp >= moving_from) widest_since = std::max(widest_since, sample.width);
-  }
-  const bool moved = widest_since - latest.width > 2.0 * options.contact_stall_band;
-  const double age = (ros::Time::now() - goal_sent_).toSec();
-  if (!moved && age < options.contact_min_goal_age) return false;
-  *contact_width = latest.width;
-  return true;
+  return stalledContactWidth(samples_, target, goal_sent_.toSec(), ros::Time::now().toSec(),
+                             options);
 }
 
 void FrankaHandClient::sendMove(double width, const FrankaHandOptions& options) {
-  const std::optional<double> safe = safeWidth(width, options);
+  const std::optional<double> safe = safeHandWidth(width, options);
   if (!safe) {
     setFault("refused a move to a non-finite width");
     return;
@@ -457,7 +385,7 @@ void FrankaHandClient::sendMove(double width, const FrankaHandOptions& options) 
 }
 
 void FrankaHandClient::sendGrasp(double width, const FrankaHandOptions& options) {
-  const std::optional<double> safe = safeWidth(width, options);
+  const std::optional<double> safe = safeHandWidth(width, options);
   if (!safe) {
     setFault("refused a grasp at a non-finite width");
     return;

@@ -17,32 +17,9 @@
 #include <string>
 #include <thread>
 
+#include "visgrasp_control/franka_hand_rules.h"
+
 namespace visgrasp_control {
-
-constexpr double kFrankaHandMaxWidth = 0.08;   // [m] the Franka Hand's stroke
-constexpr double kFrankaHandMaxForce = 140.0;  // [N] its peak grasp force (70 N continuous)
-constexpr double kMeasurementMaxAge = 1.0;     // [s] joint_states older than this: width unknown
-
-struct FrankaHandOptions {
-  double w_min = 0.0;                    // [m] targets are clamped to [w_min, w_max]
-  double w_max = 0.08;                   // [m]
-  double move_speed = 0.1;               // [m/s]
-  double command_dead_band = 0.0;        // [m] skip a goal closer than this to the last one sent
-  double goal_timeout = 5.0;             // [s] a goal still running after this is cancelled
-  bool rigid_contact_grasp = true;       // rigid mode: switch to a grasp goal at contact
-  double contact_tolerance = 0.003;      // [m] measured width above the move target by more
-  double contact_stall_time = 0.3;       // [s] ... while it stays within contact_stall_band
-  double contact_stall_band = 0.0005;    // [m]
-  double contact_near_stall_time = 0.6;  // [s] stalled less than contact_tolerance above it
-  double contact_min_goal_age = 1.5;     // [s] stall without prior motion counts only after this
-  double grasp_force = 40.0;             // [N]
-  double grasp_speed = 0.05;             // [m/s]
-  double epsilon_inner = 0.005;          // [m]
-  double epsilon_outer = 0.005;          // [m]
-};
-
-// Empty when the options are usable on the Franka Hand, else what is wrong with them.
-std::string handOptionsError(const FrankaHandOptions& options);
 
 struct HandStatus {
   bool server_connected = false;
@@ -88,16 +65,12 @@ class FrankaHandClient {
 
  private:
   enum class Goal { kNone, kMove, kGrasp, kHoming, kStop };
-  struct Sample {
-    ros::Time stamp;
-    double width;
-  };
-
   void jointStatesCallback(const sensor_msgs::JointStateConstPtr& msg);
   void workerLoop();
   void step();
   void checkRunningGoal(const FrankaHandOptions& options, bool rigid);
-  bool stalledAbove(const FrankaHandOptions& options, double target, double* contact_width);
+  // stalledContactWidth() over the samples of the running move.
+  std::optional<double> stalledAbove(const FrankaHandOptions& options, double target);
   void sendMove(double width, const FrankaHandOptions& options);
   void sendGrasp(double width, const FrankaHandOptions& options);
   void setFault(const std::string& fault);
@@ -122,7 +95,7 @@ class FrankaHandClient {
   bool homing_requested_ = false;
   bool reset_requested_ = false;
   std::uint64_t generation_ = 0;  // counts hold() and resetGrasp() calls
-  std::deque<Sample> samples_;
+  std::deque<WidthSample> samples_;
   HandStatus status_;
   bool running_ = true;
 

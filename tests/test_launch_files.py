@@ -1,6 +1,7 @@
 """The task's launch files load (args, includes, substitutions) and wire the expected nodes."""
 
 import os
+import xml.etree.ElementTree as ElementTree
 
 import pytest
 
@@ -70,6 +71,7 @@ def test_robot_local_and_remote_perception():
     assert local.params[task + "names/camera_info"].value == "/usb_cam/camera_info"
     assert local.params[task + "arm_ee_offset"].value == pytest.approx(0.1034)
     assert local.params[task + "tcp_frame"].value == "panda_hand_tcp"
+    assert local.params[task + "gripper/home_before_first_goal"].value is True
     assert "camera_in_hand" not in names(local)  # the user's hand-eye calibration, or none
     calibrated = load(ROBOT, "rviz:=false", "camera_in_hand:=0.05 0 0.04 0 0 0 1")
     node = names(calibrated)["camera_in_hand"]
@@ -78,6 +80,20 @@ def test_robot_local_and_remote_perception():
     assert "gpu" in remote.machines
     assert names(remote)["perception_pipeline"].machine_name == "gpu"
     assert names(remote)["grasp_controller"].machine_name in (None, "")
+
+
+def test_robot_franka_start_passes_arm_id_only_to_franka_ros_that_takes_it():
+    # franka_control is not installed here: the start_franka group is read as XML.
+    group = ElementTree.parse(ROBOT).getroot().find("group[@if='$(arg start_franka)']")
+    includes = {
+        inc.get("if") or "unless " + inc.get("unless"): {a.get("name") for a in inc.iter("arg")}
+        for inc in group.iter("include")
+        if inc.get("file").endswith("franka_control.launch")
+    }
+    assert includes == {
+        "$(arg franka_ros_takes_arm_id)": {"robot_ip", "arm_id", "load_gripper"},
+        "unless $(arg franka_ros_takes_arm_id)": {"robot_ip", "load_gripper"},
+    }
 
 
 @pytest.mark.parametrize(

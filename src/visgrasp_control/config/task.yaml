@@ -95,8 +95,13 @@ speeds: {approach: 0.15, descend: 0.06, grasp_lift: 0.005, lift: 0.04, transport
          place: 0.04, retreat: 0.10}
 timeouts: {service: 5.0, stiffness: 30.0, gripper: 8.0, perception_start: 30.0, locate: 3.0,
            first_state: 3.0,
-           state_stale: 1.5, tracks_lost: 0.5, converge: 6.0, settle: 4.0, total: 180.0}
-gripper: {open_width: 0.08, open_speed: 0.1, min_width: 0.0, max_width: 0.08}
+           state_stale: 1.5, tracks_lost: 0.5, converge: 6.0, settle: 4.0, homing: 30.0,
+           total: 180.0}
+# home_before_first_goal: franka_gripper homing (the hand finds its stroke; needed after
+# power-on or a finger change) before this server's first goal, and after a failed one;
+# robot.launch turns it on (arg home_gripper).
+gripper: {open_width: 0.08, open_speed: 0.1, min_width: 0.0, max_width: 0.08,
+          home_before_first_goal: false}
 slip: {drop: 0.12, frames: 4,              # s_f fall = slip; a held soft ball sags ~7 %, a 1.5 cm slip ~13 %
        behind_d_ratio: 1.5,                # slow lift: s_f < 1 - drop and D > 1.5 D_ref = left behind
        behind_limited_drop: 0.18,          # slow lift at the squeeze floor: s_f < 0.82 = left behind

@@ -29,6 +29,10 @@
   <arg name="start_franka" default="false" doc="also start franka_ros (needs robot_ip)"/>
   <arg name="robot_ip" default="172.16.0.2"/>
   <arg name="arm_id" default="panda"/>
+  <arg name="franka_ros_takes_arm_id" default="true"
+       doc="franka_ros 0.9 or newer; false for older ones, whose franka_control.launch has no arm_id (their arm is panda)"/>
+  <arg name="home_gripper" default="true"
+       doc="home the Franka Hand (franka_gripper homing) before the task's first goal"/>
   <arg name="hand_frame" default="$(arg arm_id)_hand"/>
   <!-- The impedance controller moves O_T_EE: Desk's end effector, 0.1034 m past panda_hand for
        the Franka Hand (franka_description's panda_hand_tcp). Set it to your Desk setting. -->
@@ -51,7 +55,14 @@
        launch file also starts an interactive marker that streams its pose on the same
        equilibrium_pose topic, which would fight the task's. -->
   <group if="$(arg start_franka)">
-    <include file="$(find franka_control)/launch/franka_control.launch">
+    <include if="$(arg franka_ros_takes_arm_id)"
+             file="$(find franka_control)/launch/franka_control.launch">
+      <arg name="robot_ip" value="$(arg robot_ip)"/>
+      <arg name="arm_id" value="$(arg arm_id)"/>
+      <arg name="load_gripper" value="true"/>
+    </include>
+    <include unless="$(arg franka_ros_takes_arm_id)"
+             file="$(find franka_control)/launch/franka_control.launch">
       <arg name="robot_ip" value="$(arg robot_ip)"/>
       <arg name="load_gripper" value="true"/>
     </include>
@@ -114,6 +125,7 @@
     <param name="calibration/store_path" value="$(arg calibration_file)"/>
     <!-- The real hand needs ~1 s per command: generous gripper timeout. -->
     <param name="timeouts/gripper" value="10.0"/>
+    <param name="gripper/home_before_first_goal" value="$(arg home_gripper)"/>
   </node>
 
   <node if="$(arg rviz)" pkg="visgrasp_control" type="tracked_points_markers"

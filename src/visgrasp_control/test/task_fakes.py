@@ -49,6 +49,9 @@ class FakeWorld:
         self.camera_in_hand = np.eye(4)  # the wrist camera's pose in the hand frame
         self.epoch = 1
         self.gripper_fails = False
+        self.homing_fails = False
+        self.gripper_homed = False
+        self.homing_calls = 0
         self.hand_follows = True
         self.converge_after = 20  # frames of GRASPING before CONVERGED; None = never
         self.fault_after: int | None = None
@@ -138,6 +141,15 @@ class FakeWorld:
         if self.gripper_fails:
             return False, "hardware error"
         self.width = width
+        return True, ""
+
+    def gripper_home(self, timeout):
+        self.homing_calls += 1
+        self.gripper_calls.append(("homing",))
+        if self.homing_fails:
+            return False, "homing failed: fingers blocked"
+        self.width = 0.08
+        self.gripper_homed = True
         return True, ""
 
     def gripper_grasp(self, width, epsilon, speed, force, timeout):

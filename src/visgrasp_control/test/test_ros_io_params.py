@@ -1,9 +1,11 @@
 """RosTaskIO's controller parameter set and restore, against a stand-in dynamic_reconfigure
-client that clamps to the .cfg range and answers what it applied (as the server does)."""
+client that clamps to the .cfg range and answers what it applied (as the server does), and its
+gripper homing against a stand-in action client."""
 
 import pytest
 
 ros_io = pytest.importorskip("visgrasp_task.ros_io", reason="needs rospy (source devel)")
+from visgrasp_msgs.msg import HomingResult  # noqa: E402 (after the skip)
 
 
 class ClampingClient:
@@ -94,3 +96,56 @@ def test_the_equilibrium_pose_is_of_the_arm_controllers_end_effector_frame(monke
 def test_a_bad_arm_ee_offset_is_a_clear_error(value):
     with pytest.raises(RuntimeError, match="arm_ee_offset"):
         ros_io.arm_ee_offset(value)
+
+
+class HomingClient:
+    """Answers like actionlib's SimpleActionClient: `result` None = no result in time."""
+
+    def __init__(self, result, server=True):
+        self.result, self.server, self.cancelled, self.goals = result, server, False, []
+
+    def wait_for_server(self, timeout):
+        return self.server
+
+    def send_goal(self, goal):
+        self.goals.append(goal)
+
+    def wait_for_result(self, timeout):
+        return self.result is not None
+
+    def cancel_goal(self):
+        self.cancelled = True
+
+    def get_result(self):
+        return self.result
+
+    def get_state(self):
+        return 3
+
+
+def homing_io(client):
+    io = ros_io.RosTaskIO.__new__(ros_io.RosTaskIO)
+    io.service_timeout, io.homing_client, io.gripper_homed = 1.0, client, False
+    return io
+
+
+def test_homing_counts_only_a_successful_result():
+    io = homing_io(HomingClient(HomingResult(success=True, error="")))
+    assert io.gripper_home(30.0) == (True, "")
+    assert io.gripper_homed and len(io.homing_client.goals) == 1
+    io.homing_client.result = HomingResult(success=False, error="fingers blocked")
+    assert io.gripper_home(30.0) == (False, "fingers blocked")
+    assert not io.gripper_homed
+
+
+def test_homing_timeout_cancels_the_goal():
+    io = homing_io(HomingClient(None))
+    ok, error = io.gripper_home(2.0)
+    assert not ok and "homing timed out after 2.0 s" in error
+    assert io.homing_client.cancelled and not io.gripper_homed
+
+
+def test_homing_without_a_server_is_an_error():
+    io = homing_io(HomingClient(None, server=False))
+    ok, error = io.gripper_home(2.0)
+    assert not ok and "not available for homing" in error and not io.homing_client.goals

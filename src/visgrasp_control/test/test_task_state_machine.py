@@ -943,6 +943,34 @@ def test_gripper_error_on_open(tmp_path):
     assert world.commands == []
 
 
+def test_the_hand_is_homed_once_before_the_first_goal_when_configured(tmp_path):
+    world = FakeWorld()
+    task, _ = make_task(world, tmp_path, gripper={"home_before_first_goal": True})
+    assert task.run(Goal("lettuce")).success
+    assert world.gripper_calls[0] == ("homing",) and world.homing_calls == 1
+    assert task.run(Goal("lettuce")).success
+    assert world.homing_calls == 1  # not again while the server runs
+
+
+def test_no_homing_unless_configured(tmp_path):
+    world = FakeWorld()
+    task, _ = make_task(world, tmp_path)
+    assert task.run(Goal("lettuce")).success
+    assert world.homing_calls == 0
+
+
+def test_failed_homing_ends_the_goal_before_any_motion_and_is_tried_again(tmp_path):
+    world = FakeWorld()
+    world.homing_fails = True
+    task, _ = make_task(world, tmp_path, gripper={"home_before_first_goal": True})
+    result = task.run(Goal("lettuce"))
+    assert result.reason.startswith("gripper_error: homing failed"), result.reason
+    assert world.commands == [] and world.gripper_calls == [("homing",)]
+    world.homing_fails = False
+    assert task.run(Goal("lettuce")).success
+    assert world.homing_calls == 2
+
+
 def test_arm_not_following_times_out(tmp_path):
     world = FakeWorld()
     world.hand_follows = False

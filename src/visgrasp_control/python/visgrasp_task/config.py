@@ -35,6 +35,7 @@ class Timeouts:
     tracks_lost: float = 0.5  # fewer than min_points valid (held: tracked) this long -> failure
     converge: float = 8.0  # extra time at the top of the slow lift before giving up
     settle: float = 3.0  # hand reaching the last waypoint
+    homing: float = 30.0  # franka_gripper homing (gripper.home_before_first_goal)
     total: float = 180.0  # whole goal
 
 
@@ -44,6 +45,9 @@ class GripperLimits:
     open_speed: float = 0.1
     min_width: float = 0.0
     max_width: float = 0.08
+    # Home the hand (franka_gripper homing: finds its stroke, needed after power-on or a finger
+    # change) before the first goal this server runs, and again after a failed homing.
+    home_before_first_goal: bool = False
 
 
 @dataclass

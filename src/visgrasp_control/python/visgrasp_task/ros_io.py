@@ -19,6 +19,8 @@ from visgrasp_msgs.msg import (
     GraspEpsilon,
     GraspGoal,
     GraspState,
+    HomingAction,
+    HomingGoal,
     MoveAction,
     MoveGoal,
     PickAndPlaceFeedback,
@@ -108,6 +110,8 @@ class RosTaskIO:
         rospy.Subscriber(gripper_ns + "/joint_states", JointState, self._on_fingers, queue_size=5)
         self.move_client = actionlib.SimpleActionClient(gripper_ns + "/move", MoveAction)
         self.grasp_client = actionlib.SimpleActionClient(gripper_ns + "/grasp", GraspAction)
+        self.homing_client = actionlib.SimpleActionClient(gripper_ns + "/homing", HomingAction)
+        self.gripper_homed = False
         self.tf_buffer = tf2_ros.Buffer(rospy.Duration(10.0))
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         self.tree = None
@@ -256,6 +260,11 @@ class RosTaskIO:
         return self._run_action(
             self.move_client, MoveGoal(width=width, speed=speed), timeout, f"move to {width:.3f} m"
         )
+
+    def gripper_home(self, timeout: float) -> tuple[bool, str]:
+        ok, error = self._run_action(self.homing_client, HomingGoal(), timeout, "homing")
+        self.gripper_homed = ok
+        return ok, error
 
     def gripper_grasp(self, width, epsilon, speed, force, timeout) -> tuple[bool, str]:
         values = (width, epsilon, speed, force)

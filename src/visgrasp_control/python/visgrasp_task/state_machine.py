@@ -346,12 +346,15 @@ class TaskResult:
 
 
 class TaskInterfaces(Protocol):
+    gripper_homed: bool  # a gripper_home() succeeded
+
     def now(self) -> float: ...
     def sleep(self, seconds: float) -> None: ...
     def is_preempted(self) -> bool: ...
     def hand_pose(self) -> Pose | None: ...
     def command_pose(self, pose: Pose) -> None: ...
     def gripper_move(self, width: float, speed: float, timeout: float) -> tuple[bool, str]: ...
+    def gripper_home(self, timeout: float) -> tuple[bool, str]: ...
     def gripper_grasp(
         self, width: float, epsilon: float, speed: float, force: float, timeout: float
     ) -> tuple[bool, str]: ...
@@ -616,6 +619,10 @@ class PickAndPlaceTask:
 
     def _open_gripper(self) -> None:
         limits = self.config.gripper
+        if limits.home_before_first_goal and not self.io.gripper_homed:
+            ok, error = self.io.gripper_home(self.config.timeouts.homing)
+            if not ok:
+                raise TaskFailure(R_GRIPPER, f"homing failed: {error}", release=False)
         ok, error = self.io.gripper_move(
             limits.open_width, limits.open_speed, self.config.timeouts.gripper
         )

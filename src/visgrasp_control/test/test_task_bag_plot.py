@@ -15,7 +15,7 @@ rospy = pytest.importorskip("rospy")
 SCRIPT = os.path.join(os.path.dirname(__file__), "..", "scripts", "plot_run")
 
 
-def write_bag(path):
+def write_bag(path, state_topic="/grasp_controller/state"):
     with rosbag.Bag(path, "w") as bag:
         for episode, prompt in enumerate(["bottle", "lettuce"]):
             t0 = 10.0 + 100 * episode
@@ -34,7 +34,7 @@ def write_bag(path):
                 state.reference_dissimilarity = 75.0
                 state.commanded_width = 0.08 - 0.0003 * k
                 state.measured_width = state.commanded_width
-                bag.write("/grasp_controller/state", state, rospy.Time.from_sec(t0 + 2 + k / 30))
+                bag.write(state_topic, state, rospy.Time.from_sec(t0 + 2 + k / 30))
             result = msgs.PickAndPlaceActionResult()
             result.result.success, result.result.mode = True, "rigid"
             result.result.reason = "ok"
@@ -69,6 +69,30 @@ def test_plot_run_errors(tmp_path):
     empty = str(tmp_path / "empty.bag")
     rosbag.Bag(empty, "w").close()
     assert module.main([empty]) == 1
+
+
+def test_plot_run_refuses_a_bad_topic_override(tmp_path, capsys):
+    path = str(tmp_path / "run.bag")
+    write_bag(path)
+    module = load_script()
+    assert module.main([path, "--topic", "hand=/x"]) == 2
+    assert "KEY one of" in capsys.readouterr().err
+    assert module.main([path, "--topic", "state=no_slash"]) == 2
+    assert module.main([path, str(tmp_path / "p"), "--topic", "state=/robot/state"]) == 1
+
+
+def test_read_bag_takes_a_robots_topic_names(tmp_path):
+    from visgrasp_task.bag_io import read_bag, topic_overrides
+
+    path = str(tmp_path / "robot.bag")
+    write_bag(path, state_topic="/robot/grasp_controller/state")
+    ((_, _), (record, _)) = read_bag(path)
+    assert record.states == []
+    topics = topic_overrides(["state=/robot/grasp_controller/state"])
+    ((_, _), (record, _)) = read_bag(path, topics)
+    assert len(record.states) == 60
+    with pytest.raises(ValueError, match="two kinds"):
+        read_bag(path, topic_overrides(["state=/pick_and_place/goal"]))
 
 
 def write_regrasp_bag(path):

@@ -22,8 +22,24 @@ TOPICS = {
     "move": "/franka_gripper/move/goal",
     "grasp": "/franka_gripper/grasp/goal",
     "points": "/perception/tracked_points",
-    "hand": "/equilibrium_pose",
+    # The arm controller's commanded pose: the hand in the simulator; on the robot (robot.launch)
+    # /cartesian_impedance_example_controller/equilibrium_pose, Desk's end-effector frame
+    # arm_ee_offset past the hand along its z (heights differ by a constant there).
+    "arm_pose": "/equilibrium_pose",
 }
+
+
+def topic_overrides(values: list[str]) -> dict[str, str]:
+    """{key: topic} from KEY=TOPIC strings (a script's --topic); ValueError names a bad one."""
+    overrides = {}
+    for value in values:
+        key, _, topic = value.partition("=")
+        if key not in TOPICS or not topic.startswith("/"):
+            raise ValueError(
+                f"--topic {value!r}: want KEY=/topic with KEY one of {', '.join(TOPICS)}"
+            )
+        overrides[key] = topic
+    return overrides
 
 
 def state_sample(t: float, msg) -> StateSample:
@@ -62,41 +78,47 @@ def object_sample(t: float, msg) -> ObjectSample:
     )
 
 
-def read_bag(path: str) -> list[tuple[TrialRecord, dict]]:
-    """[(record, info)] per goal; info has prompt, mode and reason when the result was recorded."""
+def read_bag(path: str, topics: dict[str, str] | None = None) -> list[tuple[TrialRecord, dict]]:
+    """[(record, info)] per goal; info has prompt, mode and reason when the result was recorded.
+    `topics` replaces some of TOPICS' names (a robot's gripper namespace or arm pose topic)."""
+    names = TOPICS | (topics or {})
+    key_of = {topic: key for key, topic in names.items()}
+    if len(key_of) < len(names):
+        raise ValueError(f"two kinds of message on one topic: {names}")
     episodes: list[tuple[TrialRecord, dict]] = []
     current: tuple[TrialRecord, dict] | None = None
     with rosbag.Bag(path) as bag:
-        for topic, msg, stamp in bag.read_messages(topics=list(TOPICS.values())):
+        for topic, msg, stamp in bag.read_messages(topics=list(key_of)):
+            key = key_of[topic]
             t = stamp.to_sec()
-            if topic == TOPICS["goal"]:
+            if key == "goal":
                 current = (TrialRecord(msg.goal.prompt), {"prompt": msg.goal.prompt})
                 episodes.append(current)
                 continue
             if current is None:
                 continue
             record, info = current
-            if topic == TOPICS["feedback"]:
+            if key == "feedback":
                 phase = msg.feedback.phase
                 if not record.phases or record.phases[-1][0] != phase:
                     record.phases.append((phase, t))
-            elif topic == TOPICS["result"]:
+            elif key == "result":
                 info.update(
                     mode=msg.result.mode,
                     reason=msg.result.reason,
                     success=msg.result.success,
                     final_width=msg.result.final_width,
                 )
-            elif topic == TOPICS["state"]:
+            elif key == "state":
                 record.states.append(state_sample(t, msg))
-            elif topic == TOPICS["object"]:
+            elif key == "object":
                 record.object_samples.append(object_sample(t, msg))
-            elif topic == TOPICS["move"]:
+            elif key == "move":
                 record.commands.append(WidthCommand(t, "move", msg.goal.width))
-            elif topic == TOPICS["grasp"]:
+            elif key == "grasp":
                 record.commands.append(WidthCommand(t, "grasp", msg.goal.width))
-            elif topic == TOPICS["points"]:
+            elif key == "points":
                 record.points.append(points_sample(t, msg))
-            elif topic == TOPICS["hand"]:
+            elif key == "arm_pose":
                 record.hand_heights.append((t, msg.pose.position.z))
     return episodes

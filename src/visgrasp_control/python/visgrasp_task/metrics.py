@@ -69,7 +69,7 @@ class TrialRecord:
     commands: list[WidthCommand] = field(default_factory=list)
     phases: list[tuple[str, float]] = field(default_factory=list)
     points: list[PointsSample] = field(default_factory=list)  # read from a bag only
-    hand_heights: list[tuple[float, float]] = field(default_factory=list)  # (t, commanded z)
+    hand_heights: list[tuple[float, float]] = field(default_factory=list)  # (t, arm_pose z)
 
     def phase_time(self, name: str) -> float | None:
         times = [t for phase, t in self.phases if phase == name]

@@ -147,7 +147,7 @@ class FakeWorld:
         self.homing_calls += 1
         self.gripper_calls.append(("homing",))
         if self.homing_fails:
-            return False, "homing failed: fingers blocked"
+            return False, "fingers blocked"
         self.width = 0.08
         self.gripper_homed = True
         return True, ""

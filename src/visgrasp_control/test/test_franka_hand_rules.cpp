@@ -112,9 +112,10 @@ TEST(StalledContactWidth, MovingFingersAreNoContact) {
 
 TEST(StalledContactWidth, TheRestMustLastTheStallTime) {
   const vc::FrankaHandOptions options;  // contact_stall_time 0.3 s
-  // Stopped at 50 mm from t = 0.3 s: at 0.5 s only 0.2 s of rest.
-  EXPECT_FALSE(contactAtNewest(track(0.0, 0.5, closingOnto(0.05)), 0.02, options));
-  EXPECT_TRUE(contactAtNewest(track(0.0, 0.7, closingOnto(0.05)), 0.02, options));
+  // Stopped at 50 mm from t = 0.3 s, sampled at 0.05, 0.15, ...: at 0.45 s the window back to
+  // 0.15 s still holds the closing, at 0.65 s only resting samples (from 0.35 s).
+  EXPECT_FALSE(contactAtNewest(track(0.05, 0.45, closingOnto(0.05)), 0.02, options));
+  EXPECT_TRUE(contactAtNewest(track(0.05, 0.65, closingOnto(0.05)), 0.02, options));
 }
 
 TEST(StalledContactWidth, WithoutMotionSinceTheGoalOnlyAnOldGoalCounts) {

@@ -78,7 +78,12 @@ def test_plot_run_refuses_a_bad_topic_override(tmp_path, capsys):
     assert module.main([path, "--topic", "hand=/x"]) == 2
     assert "KEY one of" in capsys.readouterr().err
     assert module.main([path, "--topic", "state=no_slash"]) == 2
-    assert module.main([path, str(tmp_path / "p"), "--topic", "state=/robot/state"]) == 1
+    assert module.main([path, "--topic", "state=/pick_and_place/goal"]) == 2
+    assert "two kinds" in capsys.readouterr().err
+    # Options between the positionals: the bag has no states there, so no plot is written.
+    assert module.main([path, "--topic", "state=/robot/state", str(tmp_path / "p")]) == 1
+    assert module.main([path, "--topic", "goal=/robot/goal", str(tmp_path / "p")]) == 1
+    assert "no /robot/goal messages" in capsys.readouterr().err
 
 
 def test_read_bag_takes_a_robots_topic_names(tmp_path):
@@ -92,7 +97,7 @@ def test_read_bag_takes_a_robots_topic_names(tmp_path):
     ((_, _), (record, _)) = read_bag(path, topics)
     assert len(record.states) == 60
     with pytest.raises(ValueError, match="two kinds"):
-        read_bag(path, topic_overrides(["state=/pick_and_place/goal"]))
+        read_bag(path, {"state": "/pick_and_place/goal"})
 
 
 def write_regrasp_bag(path):

@@ -964,7 +964,7 @@ def test_failed_homing_ends_the_goal_before_any_motion_and_is_tried_again(tmp_pa
     world.homing_fails = True
     task, _ = make_task(world, tmp_path, gripper={"home_before_first_goal": True})
     result = task.run(Goal("lettuce"))
-    assert result.reason.startswith("gripper_error: homing failed"), result.reason
+    assert result.reason == "gripper_error: homing failed: fingers blocked", result.reason
     assert world.commands == [] and world.gripper_calls == [("homing",)]
     world.homing_fails = False
     assert task.run(Goal("lettuce")).success

@@ -39,6 +39,9 @@ def topic_overrides(values: list[str]) -> dict[str, str]:
                 f"--topic {value!r}: want KEY=/topic with KEY one of {', '.join(TOPICS)}"
             )
         overrides[key] = topic
+    names = TOPICS | overrides
+    if len(set(names.values())) < len(names):
+        raise ValueError(f"--topic: two kinds of message on one topic ({names})")
     return overrides
 
 

@@ -27,7 +27,6 @@ FrankaHandClient::FrankaHandClient(const ros::NodeHandle& nh, const FrankaHandOp
     : nh_(nh),
       move_(nh_, "move", false),
       grasp_(nh_, "grasp", false),
-      homing_(nh_, "homing", false),
       stop_(nh_, "stop", false),
       options_(options) {
   const std::string error = handOptionsError(options);
@@ -85,14 +84,6 @@ void FrankaHandClient::resetGrasp() {
   ++generation_;
   status_.contact = false;
   status_.grasped = false;
-}
-
-void FrankaHandClient::requestHoming() {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    homing_requested_ = true;
-  }
-  wake_.notify_one();
 }
 
 bool FrankaHandClient::measurementFresh() const {
@@ -221,25 +212,12 @@ void FrankaHandClient::step() {
   }
 
   std::optional<double> target;
-  bool homing = false;
   std::uint64_t generation = 0;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     generation = generation_;
     target = pending_;
     pending_.reset();
-    homing = homing_requested_;
-    homing_requested_ = false;
-  }
-  if (homing && homing_.isServerConnected()) {
-    homing_.sendGoal(visgrasp_msgs::HomingGoal());
-    goal_ = Goal::kHoming;
-    goal_sent_ = ros::Time::now();
-    if (target) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (!pending_) pending_ = target;
-    }
-    return;
   }
   if (!target) return;
   // Held or reset after the target was taken: dropped (one that comes between this check and
@@ -268,10 +246,9 @@ void FrankaHandClient::checkRunningGoal(const FrankaHandOptions& options, bool r
     if (stop_.getState().isDone() || age > kStopWait) goal_ = Goal::kNone;
     return;
   }
-  const char* name = goal_ == Goal::kMove ? "move" : goal_ == Goal::kGrasp ? "grasp" : "homing";
-  const actionlib::SimpleClientGoalState state = goal_ == Goal::kMove    ? move_.getState()
-                                                 : goal_ == Goal::kGrasp ? grasp_.getState()
-                                                                         : homing_.getState();
+  const char* name = goal_ == Goal::kMove ? "move" : "grasp";
+  const actionlib::SimpleClientGoalState state =
+      goal_ == Goal::kMove ? move_.getState() : grasp_.getState();
   const bool contact_grasp =
       rigid && options.rigid_contact_grasp && goal_ == Goal::kMove && contact_grasps_;
   const std::optional<double> measured = measuredWidth();
@@ -285,12 +262,8 @@ void FrankaHandClient::checkRunningGoal(const FrankaHandOptions& options, bool r
         const auto result = move_.getResult();
         success = result && result->success;
         error = result ? result->error : "no result";
-      } else if (goal_ == Goal::kGrasp) {
-        const auto result = grasp_.getResult();
-        success = result && result->success;
-        error = result ? result->error : "no result";
       } else {
-        const auto result = homing_.getResult();
+        const auto result = grasp_.getResult();
         success = result && result->success;
         error = result ? result->error : "no result";
       }
@@ -326,7 +299,6 @@ void FrankaHandClient::checkRunningGoal(const FrankaHandOptions& options, bool r
   if (age > options.goal_timeout) {
     if (goal_ == Goal::kMove) move_.cancelGoal();
     if (goal_ == Goal::kGrasp) grasp_.cancelGoal();
-    if (goal_ == Goal::kHoming) homing_.cancelGoal();
     std::ostringstream fault;
     fault << name << " goal timed out after " << options.goal_timeout << " s";
     std::lock_guard<std::mutex> lock(mutex_);

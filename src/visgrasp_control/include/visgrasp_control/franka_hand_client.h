@@ -5,7 +5,6 @@
 #include <ros/ros.h>
 #include <sensor_msgs/JointState.h>
 #include <visgrasp_msgs/GraspAction.h>
-#include <visgrasp_msgs/HomingAction.h>
 #include <visgrasp_msgs/MoveAction.h>
 #include <visgrasp_msgs/StopAction.h>
 
@@ -37,7 +36,7 @@ struct HandStatus {
 
 class FrankaHandClient {
  public:
-  // `nh` is the namespace of the franka_gripper node (its move/grasp/homing/stop servers and
+  // `nh` is the namespace of the franka_gripper node (its move/grasp/stop servers and
   // joint_states topic); its callback queue must be serviced (e.g. a nodelet's MT queue).
   FrankaHandClient(const ros::NodeHandle& nh, const FrankaHandOptions& options);
   ~FrankaHandClient();
@@ -55,8 +54,6 @@ class FrankaHandClient {
   void hold();
   // Forgets contact / grasp state (a new grasp starts).
   void resetGrasp();
-  // Sends a homing goal when the hand is free (not part of the frame loop).
-  void requestHoming();
 
   HandStatus status() const;
   // The latest finger width, or nothing when joint_states are missing or older than
@@ -64,7 +61,7 @@ class FrankaHandClient {
   std::optional<double> measuredWidth() const;
 
  private:
-  enum class Goal { kNone, kMove, kGrasp, kHoming, kStop };
+  enum class Goal { kNone, kMove, kGrasp, kStop };
   void jointStatesCallback(const sensor_msgs::JointStateConstPtr& msg);
   void workerLoop();
   void step();
@@ -82,7 +79,6 @@ class FrankaHandClient {
   ros::NodeHandle nh_;
   actionlib::SimpleActionClient<visgrasp_msgs::MoveAction> move_;
   actionlib::SimpleActionClient<visgrasp_msgs::GraspAction> grasp_;
-  actionlib::SimpleActionClient<visgrasp_msgs::HomingAction> homing_;
   actionlib::SimpleActionClient<visgrasp_msgs::StopAction> stop_;
   ros::Subscriber joint_states_sub_;
 
@@ -92,7 +88,6 @@ class FrankaHandClient {
   FrankaHandOptions options_;
   bool rigid_ = false;
   std::optional<double> pending_;
-  bool homing_requested_ = false;
   bool reset_requested_ = false;
   std::uint64_t generation_ = 0;  // counts hold() and resetGrasp() calls
   std::deque<WidthSample> samples_;

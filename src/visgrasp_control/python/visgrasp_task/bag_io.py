@@ -29,6 +29,14 @@ TOPICS = {
 }
 
 
+def topic_names(overrides: dict[str, str] | None = None) -> dict[str, str]:
+    """TOPICS with some names replaced; ValueError when two keys then share a topic."""
+    names = TOPICS | (overrides or {})
+    if len(set(names.values())) < len(names):
+        raise ValueError(f"two kinds of message on one topic ({names})")
+    return names
+
+
 def topic_overrides(values: list[str]) -> dict[str, str]:
     """{key: topic} from KEY=TOPIC strings (a script's --topic); ValueError names a bad one."""
     overrides = {}
@@ -39,9 +47,7 @@ def topic_overrides(values: list[str]) -> dict[str, str]:
                 f"--topic {value!r}: want KEY=/topic with KEY one of {', '.join(TOPICS)}"
             )
         overrides[key] = topic
-    names = TOPICS | overrides
-    if len(set(names.values())) < len(names):
-        raise ValueError(f"--topic: two kinds of message on one topic ({names})")
+    topic_names(overrides)
     return overrides
 
 
@@ -84,10 +90,7 @@ def object_sample(t: float, msg) -> ObjectSample:
 def read_bag(path: str, topics: dict[str, str] | None = None) -> list[tuple[TrialRecord, dict]]:
     """[(record, info)] per goal; info has prompt, mode and reason when the result was recorded.
     `topics` replaces some of TOPICS' names (a robot's gripper namespace or arm pose topic)."""
-    names = TOPICS | (topics or {})
-    key_of = {topic: key for key, topic in names.items()}
-    if len(key_of) < len(names):
-        raise ValueError(f"two kinds of message on one topic: {names}")
+    key_of = {topic: key for key, topic in topic_names(topics).items()}
     episodes: list[tuple[TrialRecord, dict]] = []
     current: tuple[TrialRecord, dict] | None = None
     with rosbag.Bag(path) as bag:
